@@ -1,0 +1,23 @@
+//! `inertia-metrics`: everything that turns a time trace into inertia scores.
+//!
+//! The crate holds the [`Trace`] type shared by simulated and measured data, the scoring
+//! [`Window`]s, the analytic predictions of the Frades 2 paper ([`predict`]), the per-window
+//! metrics ([`score_window`]), verdicts against thresholds ([`verdict`]) and the scorecard
+//! types serialised as `scores.json` ([`scorecard`]).
+//!
+//! Invariant: this crate depends on no simulator code. It only reads traces and declarations,
+//! so a field recording and a model run are scored by identical code. Metrics that do not
+//! apply, or that the data cannot support, are `None` (serialised as `null`), never `0` or NaN.
+
+pub mod numeric;
+pub mod oscillation;
+pub mod predict;
+pub mod scorecard;
+pub mod trace;
+pub mod verdict;
+pub mod window;
+
+pub use scorecard::{CaseScore, Scorecard, ToolInfo, WindowScore};
+pub use trace::{Trace, TraceError};
+pub use verdict::{Comparison, Thresholds, Verdict};
+pub use window::{score_window, windows_from_deviation, Baseline, UnitDeclaration, Window, WindowKind};

@@ -1,0 +1,188 @@
+//! Small numerical helpers on sampled signals: interpolation, trapezoidal integration over an
+//! arbitrary interval, and least-squares line fits. Every function works on a non-uniform,
+//! strictly increasing time grid and never divides by a zero-length interval.
+
+use statrs::statistics::Statistics;
+
+/// `Some(x)` when `x` is finite, `None` otherwise: the one gate through which every reported
+/// number passes, so NaN and infinity never reach a report.
+pub fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+/// Index of the last sample with `t[i] <= at` (0 when `at` precedes the first sample).
+pub fn index_at_or_before(t: &[f64], at: f64) -> usize {
+    t.partition_point(|&ti| ti <= at).saturating_sub(1)
+}
+
+/// Linear interpolation of `y(t)` at `at`, clamped to the ends of the record.
+pub fn interpolate(t: &[f64], y: &[f64], at: f64) -> f64 {
+    let n = t.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if at <= t[0] {
+        return y[0];
+    }
+    if at >= t[n - 1] {
+        return y[n - 1];
+    }
+    let i = index_at_or_before(t, at);
+    let (t0, t1) = (t[i], t[i + 1]);
+    let w = (at - t0) / (t1 - t0);
+    y[i] + w * (y[i + 1] - y[i])
+}
+
+/// ∫ y dt over `[a, b]` by the trapezoidal rule on the sample grid, with the end points
+/// interpolated linearly so that a window need not fall on samples.
+pub fn integrate(t: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
+    if b <= a || t.len() < 2 {
+        return 0.0;
+    }
+    let ya = interpolate(t, y, a);
+    let yb = interpolate(t, y, b);
+    let mut sum = 0.0;
+    let mut prev_t = a;
+    let mut prev_y = ya;
+    let start = t.partition_point(|&ti| ti <= a);
+    for i in start..t.len() {
+        if t[i] >= b {
+            break;
+        }
+        sum += 0.5 * (prev_y + y[i]) * (t[i] - prev_t);
+        prev_t = t[i];
+        prev_y = y[i];
+    }
+    sum + 0.5 * (prev_y + yb) * (b - prev_t)
+}
+
+/// Mean of `y` over `[a, b]`: the integral divided by the interval length.
+pub fn mean_over(t: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
+    integrate(t, y, a, b) / (b - a)
+}
+
+/// Sample index range `[lo, hi)` of the samples with `a <= t < b` (or `<= b` when `inclusive`).
+pub fn sample_range(t: &[f64], a: f64, b: f64, inclusive: bool) -> std::ops::Range<usize> {
+    let lo = t.partition_point(|&ti| ti < a);
+    let hi = if inclusive { t.partition_point(|&ti| ti <= b) } else { t.partition_point(|&ti| ti < b) };
+    lo..hi.max(lo)
+}
+
+/// A least-squares straight line `y = intercept + slope·(t − t_mean)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LineFit {
+    pub slope: f64,
+    pub t_mean: f64,
+    pub y_mean: f64,
+    /// Standard error of the slope (0 for an exact fit, `NaN` with fewer than 3 points).
+    pub slope_std_error: f64,
+}
+
+impl LineFit {
+    pub fn at(&self, t: f64) -> f64 {
+        self.y_mean + self.slope * (t - self.t_mean)
+    }
+}
+
+/// Least-squares line through the samples of `y` with `a <= t <= b`. `None` with fewer than two
+/// samples or a degenerate time spread.
+pub fn fit_line(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<LineFit> {
+    let r = sample_range(t, a, b, true);
+    if r.len() < 2 {
+        return None;
+    }
+    let ts = &t[r.clone()];
+    let ys = &y[r];
+    let t_mean = ts.mean();
+    let y_mean = ys.mean();
+    let var_t = ts.population_variance();
+    if !(var_t > 0.0) {
+        return None;
+    }
+    let cov = ts.population_covariance(ys);
+    let slope = cov / var_t;
+    let n = ts.len() as f64;
+    let slope_std_error = if ts.len() > 2 {
+        let sse: f64 = ts
+            .iter()
+            .zip(ys)
+            .map(|(&ti, &yi)| {
+                let e = yi - (y_mean + slope * (ti - t_mean));
+                e * e
+            })
+            .sum();
+        (sse / (n - 2.0) / (var_t * n)).sqrt()
+    } else {
+        f64::NAN
+    };
+    Some(LineFit { slope, t_mean, y_mean, slope_std_error })
+}
+
+/// Solves the dense linear system `a·x = b` (row-major `n×n`) by Gaussian elimination with
+/// partial pivoting. `None` when the matrix is singular to working precision.
+pub fn solve_dense(a: &mut [f64], b: &mut [f64], n: usize) -> Option<()> {
+    for col in 0..n {
+        let pivot = (col..n).max_by(|&i, &j| a[i * n + col].abs().total_cmp(&a[j * n + col].abs()))?;
+        if a[pivot * n + col].abs() < 1e-300 {
+            return None;
+        }
+        if pivot != col {
+            for k in 0..n {
+                a.swap(col * n + k, pivot * n + k);
+            }
+            b.swap(col, pivot);
+        }
+        for row in col + 1..n {
+            let f = a[row * n + col] / a[col * n + col];
+            for k in col..n {
+                a[row * n + k] -= f * a[col * n + k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    for row in (0..n).rev() {
+        let mut s = b[row];
+        for k in row + 1..n {
+            s -= a[row * n + k] * b[k];
+        }
+        b[row] = s / a[row * n + row];
+    }
+    b.iter().all(|v| v.is_finite()).then_some(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trapezoid_is_exact_for_piecewise_linear_and_interpolates_ends() {
+        let t = [0.0, 1.0, 2.0, 3.0];
+        let y = [0.0, 2.0, 2.0, 0.0];
+        assert!((integrate(&t, &y, 0.0, 3.0) - 4.0).abs() < 1e-12);
+        // [0.5, 2.5]: 0.5·(1+2)/2 + 2 + 0.5·(2+1)/2 = 3.5
+        assert!((integrate(&t, &y, 0.5, 2.5) - 3.5).abs() < 1e-12);
+        assert!((mean_over(&t, &y, 1.0, 2.0) - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn line_fit_recovers_slope_and_reports_its_error() {
+        let t: Vec<f64> = (0..101).map(|i| f64::from(i) * 0.01).collect();
+        let y: Vec<f64> = t.iter().map(|&ti| 50.0 - 2.0 * ti).collect();
+        let fit = fit_line(&t, &y, 0.0, 1.0).unwrap();
+        assert!((fit.slope + 2.0).abs() < 1e-12);
+        assert!(fit.slope_std_error < 1e-9);
+        assert!((fit.at(1.0) - 48.0).abs() < 1e-12);
+        assert!(fit_line(&t, &y, 2.0, 3.0).is_none());
+    }
+
+    #[test]
+    fn dense_solver_solves_and_detects_singularity() {
+        let mut a = [2.0, 1.0, 1.0, 3.0];
+        let mut b = [3.0, 5.0];
+        solve_dense(&mut a, &mut b, 2).unwrap();
+        assert!((b[0] - 0.8).abs() < 1e-12 && (b[1] - 1.4).abs() < 1e-12);
+        let mut s = [1.0, 2.0, 2.0, 4.0];
+        let mut c = [1.0, 2.0];
+        assert!(solve_dense(&mut s, &mut c, 2).is_none());
+    }
+}

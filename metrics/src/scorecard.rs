@@ -1,0 +1,152 @@
+//! The scorecard: the `scores.json` contract of shared/design/architecture.md.
+//!
+//! Field order is the serialisation order, so the same scores give byte-identical JSON. Every
+//! metric is an `Option<f64>`: `null` when it does not apply or the data cannot support it.
+
+use crate::verdict::Verdict;
+use crate::window::{Window, WindowKind};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToolInfo {
+    pub name: String,
+    pub version: String,
+}
+
+/// Scores of one run (`run` over a suite, or `score` over one trace).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scorecard {
+    pub tool: ToolInfo,
+    pub suite: String,
+    pub pass: bool,
+    pub cases: Vec<CaseScore>,
+}
+
+/// One unit × profile.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CaseScore {
+    pub id: String,
+    pub unit: String,
+    pub profile: String,
+    pub pass: bool,
+    pub windows: Vec<WindowScore>,
+    pub verdicts: Vec<Verdict>,
+}
+
+/// Metrics of one scoring window.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WindowScore {
+    pub kind: WindowKind,
+    pub start_s: f64,
+    pub end_s: f64,
+    pub rocof_hz_per_s: Option<f64>,
+    pub mean_dp_mw: Option<f64>,
+    pub predicted_dp_mw: Option<f64>,
+    pub predicted_dp_eq7_mw: Option<f64>,
+    pub dp_ratio: Option<f64>,
+    pub tau_eff_s: Option<f64>,
+    pub peak_dp_mw: Option<f64>,
+    pub response_time_s: Option<f64>,
+    pub speed_min_rpm: Option<f64>,
+    pub speed_max_rpm: Option<f64>,
+    pub speed_margin_use_steady: Option<f64>,
+    pub speed_margin_use_transient: Option<f64>,
+    pub energy_delivered_mj: Option<f64>,
+    pub energy_rotor_mj: Option<f64>,
+    pub energy_hydraulic_mj: Option<f64>,
+    pub oscillation_hz: Option<f64>,
+    pub damping_ratio: Option<f64>,
+    /// Why a metric is null, in words.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+}
+
+impl WindowScore {
+    pub fn empty(w: &Window) -> Self {
+        Self {
+            kind: w.kind,
+            start_s: w.start_s,
+            end_s: w.end_s,
+            rocof_hz_per_s: None,
+            mean_dp_mw: None,
+            predicted_dp_mw: None,
+            predicted_dp_eq7_mw: None,
+            dp_ratio: None,
+            tau_eff_s: None,
+            peak_dp_mw: None,
+            response_time_s: None,
+            speed_min_rpm: None,
+            speed_max_rpm: None,
+            speed_margin_use_steady: None,
+            speed_margin_use_transient: None,
+            energy_delivered_mj: None,
+            energy_rotor_mj: None,
+            energy_hydraulic_mj: None,
+            oscillation_hz: None,
+            damping_ratio: None,
+            notes: Vec::new(),
+        }
+    }
+
+    /// A metric by its `scores.json` name, for verdicts, reports and baseline comparison.
+    pub fn metric(&self, name: &str) -> Option<Option<f64>> {
+        Some(match name {
+            "rocof_hz_per_s" => self.rocof_hz_per_s,
+            "mean_dp_mw" => self.mean_dp_mw,
+            "predicted_dp_mw" => self.predicted_dp_mw,
+            "predicted_dp_eq7_mw" => self.predicted_dp_eq7_mw,
+            "dp_ratio" => self.dp_ratio,
+            "tau_eff_s" => self.tau_eff_s,
+            "peak_dp_mw" => self.peak_dp_mw,
+            "response_time_s" => self.response_time_s,
+            "speed_min_rpm" => self.speed_min_rpm,
+            "speed_max_rpm" => self.speed_max_rpm,
+            "speed_margin_use_steady" => self.speed_margin_use_steady,
+            "speed_margin_use_transient" => self.speed_margin_use_transient,
+            "energy_delivered_mj" => self.energy_delivered_mj,
+            "energy_rotor_mj" => self.energy_rotor_mj,
+            "energy_hydraulic_mj" => self.energy_hydraulic_mj,
+            "oscillation_hz" => self.oscillation_hz,
+            "damping_ratio" => self.damping_ratio,
+            _ => return None,
+        })
+    }
+
+    /// Names of all metrics, in `scores.json` order.
+    pub const METRICS: [&'static str; 17] = [
+        "rocof_hz_per_s",
+        "mean_dp_mw",
+        "predicted_dp_mw",
+        "predicted_dp_eq7_mw",
+        "dp_ratio",
+        "tau_eff_s",
+        "peak_dp_mw",
+        "response_time_s",
+        "speed_min_rpm",
+        "speed_max_rpm",
+        "speed_margin_use_steady",
+        "speed_margin_use_transient",
+        "energy_delivered_mj",
+        "energy_rotor_mj",
+        "energy_hydraulic_mj",
+        "oscillation_hz",
+        "damping_ratio",
+    ];
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_listed_metric_is_addressable_and_null_serialises_as_null() {
+        let w = WindowScore::empty(&Window { kind: WindowKind::Ramp, start_s: 1.0, end_s: 2.0 });
+        for m in WindowScore::METRICS {
+            assert_eq!(w.metric(m), Some(None), "{m}");
+        }
+        let json = serde_json::to_string(&w).unwrap();
+        assert!(json.contains("\"tau_eff_s\":null"));
+        assert!(!json.contains("notes"));
+    }
+}

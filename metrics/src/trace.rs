@@ -1,0 +1,185 @@
+//! The `Trace`: one time-series record of a unit's response, simulated or measured.
+//!
+//! Columns follow the trace-file contract: `time_s, frequency_hz, power_mw, speed_rpm`, then any
+//! further named channels. Construction checks the record (equal lengths, strictly increasing
+//! time, finite values), so every metric may assume a well-formed trace.
+
+use std::fmt;
+
+/// A named extra channel; the name carries its unit (`mech_power_mw`, `rotor_angle_deg`, …).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    pub name: String,
+    pub values: Vec<f64>,
+}
+
+/// A checked time-series record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trace {
+    time_s: Vec<f64>,
+    frequency_hz: Vec<f64>,
+    power_mw: Vec<f64>,
+    speed_rpm: Option<Vec<f64>>,
+    channels: Vec<Channel>,
+}
+
+/// Why a set of columns is not a usable trace. `row` is the 0-based sample index.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TraceError {
+    TooShort { samples: usize },
+    LengthMismatch { channel: String, expected: usize, found: usize },
+    TimeNotIncreasing { row: usize, previous_s: f64, time_s: f64 },
+    NotFinite { channel: String, row: usize },
+}
+
+impl fmt::Display for TraceError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::TooShort { samples } => write!(f, "a trace needs at least 2 samples, got {samples}"),
+            Self::LengthMismatch { channel, expected, found } => {
+                write!(f, "channel `{channel}` has {found} samples, time has {expected}")
+            }
+            Self::TimeNotIncreasing { row, previous_s, time_s } => {
+                write!(f, "time does not increase at sample {row}: {time_s} s after {previous_s} s")
+            }
+            Self::NotFinite { channel, row } => {
+                write!(f, "channel `{channel}` is not a finite number at sample {row}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for TraceError {}
+
+fn check_channel(name: &str, values: &[f64], n: usize) -> Result<(), TraceError> {
+    if values.len() != n {
+        return Err(TraceError::LengthMismatch { channel: name.to_owned(), expected: n, found: values.len() });
+    }
+    if let Some(row) = values.iter().position(|v| !v.is_finite()) {
+        return Err(TraceError::NotFinite { channel: name.to_owned(), row });
+    }
+    Ok(())
+}
+
+impl Trace {
+    /// Builds a trace from its three mandatory columns.
+    pub fn new(time_s: Vec<f64>, frequency_hz: Vec<f64>, power_mw: Vec<f64>) -> Result<Self, TraceError> {
+        let n = time_s.len();
+        if n < 2 {
+            return Err(TraceError::TooShort { samples: n });
+        }
+        check_channel("time_s", &time_s, n)?;
+        for row in 1..n {
+            if time_s[row] <= time_s[row - 1] {
+                return Err(TraceError::TimeNotIncreasing { row, previous_s: time_s[row - 1], time_s: time_s[row] });
+            }
+        }
+        check_channel("frequency_hz", &frequency_hz, n)?;
+        check_channel("power_mw", &power_mw, n)?;
+        Ok(Self { time_s, frequency_hz, power_mw, speed_rpm: None, channels: Vec::new() })
+    }
+
+    /// Adds the rotor-speed column.
+    pub fn with_speed(mut self, speed_rpm: Vec<f64>) -> Result<Self, TraceError> {
+        check_channel("speed_rpm", &speed_rpm, self.len())?;
+        self.speed_rpm = Some(speed_rpm);
+        Ok(self)
+    }
+
+    /// Adds a named channel (replacing one of the same name).
+    pub fn with_channel(mut self, name: &str, values: Vec<f64>) -> Result<Self, TraceError> {
+        check_channel(name, &values, self.len())?;
+        self.channels.retain(|c| c.name != name);
+        self.channels.push(Channel { name: name.to_owned(), values });
+        Ok(self)
+    }
+
+    pub fn len(&self) -> usize {
+        self.time_s.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.time_s.is_empty()
+    }
+
+    pub fn time_s(&self) -> &[f64] {
+        &self.time_s
+    }
+
+    pub fn frequency_hz(&self) -> &[f64] {
+        &self.frequency_hz
+    }
+
+    pub fn power_mw(&self) -> &[f64] {
+        &self.power_mw
+    }
+
+    pub fn speed_rpm(&self) -> Option<&[f64]> {
+        self.speed_rpm.as_deref()
+    }
+
+    pub fn channels(&self) -> &[Channel] {
+        &self.channels
+    }
+
+    pub fn channel(&self, name: &str) -> Option<&[f64]> {
+        self.channels.iter().find(|c| c.name == name).map(|c| c.values.as_slice())
+    }
+
+    /// First and last sample time.
+    pub fn span_s(&self) -> (f64, f64) {
+        (self.time_s[0], self.time_s[self.len() - 1])
+    }
+
+    /// Column names in file order: the four standard ones (speed only when present), then the
+    /// extra channels.
+    pub fn column_names(&self) -> Vec<&str> {
+        let mut names = vec!["time_s", "frequency_hz", "power_mw"];
+        if self.speed_rpm.is_some() {
+            names.push("speed_rpm");
+        }
+        names.extend(self.channels.iter().map(|c| c.name.as_str()));
+        names
+    }
+
+    /// The columns in the order of [`Trace::column_names`].
+    pub fn columns(&self) -> Vec<&[f64]> {
+        let mut cols: Vec<&[f64]> = vec![&self.time_s, &self.frequency_hz, &self.power_mw];
+        if let Some(s) = &self.speed_rpm {
+            cols.push(s);
+        }
+        cols.extend(self.channels.iter().map(|c| c.values.as_slice()));
+        cols
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejects_backwards_time_naming_the_sample() {
+        let err = Trace::new(vec![0.0, 1.0, 0.5], vec![50.0; 3], vec![0.0; 3]).unwrap_err();
+        assert_eq!(err, TraceError::TimeNotIncreasing { row: 2, previous_s: 1.0, time_s: 0.5 });
+    }
+
+    #[test]
+    fn rejects_nan_and_length_mismatch() {
+        let err = Trace::new(vec![0.0, 1.0], vec![50.0, f64::NAN], vec![0.0; 2]).unwrap_err();
+        assert!(matches!(err, TraceError::NotFinite { row: 1, .. }));
+        let err = Trace::new(vec![0.0, 1.0], vec![50.0; 2], vec![0.0; 3]).unwrap_err();
+        assert!(matches!(err, TraceError::LengthMismatch { found: 3, .. }));
+    }
+
+    #[test]
+    fn columns_follow_the_file_contract() {
+        let tr = Trace::new(vec![0.0, 1.0], vec![50.0; 2], vec![1.0; 2])
+            .unwrap()
+            .with_speed(vec![375.0; 2])
+            .unwrap()
+            .with_channel("mech_power_mw", vec![1.0; 2])
+            .unwrap();
+        assert_eq!(tr.column_names(), ["time_s", "frequency_hz", "power_mw", "speed_rpm", "mech_power_mw"]);
+        assert_eq!(tr.columns().len(), 5);
+    }
+}

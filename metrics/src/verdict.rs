@@ -1,0 +1,149 @@
+//! Verdicts: a metric compared with a limit. Default thresholds are those of metrics.md; a suite
+//! may override each or switch it off.
+
+use crate::scorecard::WindowScore;
+use serde::{Deserialize, Serialize};
+
+/// How a value must relate to its limit to pass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Comparison {
+    #[serde(rename = "<=")]
+    AtMost,
+    #[serde(rename = "<")]
+    Below,
+    #[serde(rename = ">=")]
+    AtLeast,
+}
+
+impl Comparison {
+    pub fn holds(self, value: f64, limit: f64) -> bool {
+        match self {
+            Self::AtMost => value <= limit,
+            Self::Below => value < limit,
+            Self::AtLeast => value >= limit,
+        }
+    }
+
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Self::AtMost => "<=",
+            Self::Below => "<",
+            Self::AtLeast => ">=",
+        }
+    }
+}
+
+/// One metric checked against one limit. A `null` value fails: what cannot be shown is not met.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Verdict {
+    pub metric: String,
+    /// Index into the case's `windows`, or `null` for a case-level verdict.
+    pub window: Option<usize>,
+    pub value: Option<f64>,
+    pub comparison: Comparison,
+    pub limit: f64,
+    pub pass: bool,
+}
+
+impl Verdict {
+    pub fn new(metric: &str, window: Option<usize>, value: Option<f64>, comparison: Comparison, limit: f64) -> Self {
+        let pass = value.is_some_and(|v| comparison.holds(v, limit));
+        Self { metric: metric.to_owned(), window, value, comparison, limit, pass }
+    }
+}
+
+/// Limits of the default verdicts; `None` switches a verdict off.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Thresholds {
+    /// response_time_s ≤ this (paper §4.2: below 500 ms).
+    pub response_time_s: Option<f64>,
+    /// dp_ratio ≥ this.
+    pub dp_ratio_min: Option<f64>,
+    /// dp_ratio ≤ this.
+    pub dp_ratio_max: Option<f64>,
+    /// speed_margin_use_transient < this (a use ≥ 1 crosses the transient speed limit).
+    pub speed_margin_use_transient: Option<f64>,
+}
+
+impl Default for Thresholds {
+    fn default() -> Self {
+        Self {
+            response_time_s: Some(0.5),
+            dp_ratio_min: Some(0.8),
+            dp_ratio_max: Some(1.2),
+            speed_margin_use_transient: Some(1.0),
+        }
+    }
+}
+
+impl Thresholds {
+    /// Problems with the limits themselves, as (key, reason).
+    pub fn problems(&self) -> Vec<(&'static str, String)> {
+        let mut out = Vec::new();
+        let mut positive = |key, v: Option<f64>| {
+            if let Some(v) = v {
+                if !(v.is_finite() && v > 0.0) {
+                    out.push((key, format!("must be a positive number, got {v}")));
+                }
+            }
+        };
+        positive("response_time_s", self.response_time_s);
+        positive("dp_ratio_min", self.dp_ratio_min);
+        positive("dp_ratio_max", self.dp_ratio_max);
+        positive("speed_margin_use_transient", self.speed_margin_use_transient);
+        if let (Some(lo), Some(hi)) = (self.dp_ratio_min, self.dp_ratio_max) {
+            if lo > hi {
+                out.push(("dp_ratio_min", format!("{lo} is above dp_ratio_max {hi}")));
+            }
+        }
+        out
+    }
+
+    /// The verdicts of one window. Windows without a prediction (no frequency change) get none.
+    pub fn window_verdicts(&self, index: usize, w: &WindowScore) -> Vec<Verdict> {
+        let mut out = Vec::new();
+        if w.predicted_dp_mw.is_none() {
+            return out;
+        }
+        let i = Some(index);
+        if let Some(limit) = self.response_time_s {
+            out.push(Verdict::new("response_time_s", i, w.response_time_s, Comparison::AtMost, limit));
+        }
+        if let Some(limit) = self.dp_ratio_min {
+            out.push(Verdict::new("dp_ratio", i, w.dp_ratio, Comparison::AtLeast, limit));
+        }
+        if let Some(limit) = self.dp_ratio_max {
+            out.push(Verdict::new("dp_ratio", i, w.dp_ratio, Comparison::AtMost, limit));
+        }
+        if let (Some(limit), Some(_)) = (self.speed_margin_use_transient, w.speed_margin_use_steady) {
+            out.push(Verdict::new(
+                "speed_margin_use_transient",
+                i,
+                w.speed_margin_use_transient,
+                Comparison::Below,
+                limit,
+            ));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn null_fails_and_limits_compare_as_declared() {
+        assert!(!Verdict::new("x", None, None, Comparison::AtMost, 1.0).pass);
+        assert!(Verdict::new("x", None, Some(1.0), Comparison::AtMost, 1.0).pass);
+        assert!(!Verdict::new("x", None, Some(1.0), Comparison::Below, 1.0).pass);
+        assert!(Verdict::new("x", None, Some(0.8), Comparison::AtLeast, 0.8).pass);
+    }
+
+    #[test]
+    fn inverted_dp_ratio_band_is_a_problem() {
+        let t = Thresholds { dp_ratio_min: Some(1.3), ..Thresholds::default() };
+        assert_eq!(t.problems()[0].0, "dp_ratio_min");
+    }
+}

@@ -1,0 +1,347 @@
+//! Scoring windows and the per-window metrics of shared/design/metrics.md.
+//!
+//! A window is an interval of the trace in which the grid asks for an inertial response (a RoCoF
+//! ramp, or the first second after a load step). ΔP is measured from the pre-event baseline: the
+//! mean over the 0.5 s before the *first* window, so that the second ramp of a down-then-up
+//! profile is scored against the undisturbed operating point, not against the first response.
+
+use crate::numeric::{finite, fit_line, integrate, interpolate, mean_over, sample_range};
+use crate::oscillation::dominant_mode;
+use crate::predict::{eq7_fraction, linearised_dp};
+use crate::scorecard::WindowScore;
+use crate::trace::Trace;
+use serde::{Deserialize, Serialize};
+
+/// Length of the pre-event interval whose mean is the ΔP reference.
+pub const PRE_EVENT_S: f64 = 0.5;
+/// A response is "there" when ΔP reaches this fraction of the prediction (metrics.md).
+pub const RESPONSE_FRACTION: f64 = 0.9;
+/// Below this sample rate the response time cannot be resolved (issue: data quality).
+pub const MIN_RATE_FOR_RESPONSE_TIME: f64 = 20.0;
+/// Speed is "back" when within this distance of its pre-event value.
+pub const SPEED_RETURN_BAND_RPM: f64 = 0.5;
+
+/// What the scorer needs to know about the unit, all from its file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnitDeclaration {
+    pub id: String,
+    pub rated_power_mw: f64,
+    pub nominal_frequency_hz: f64,
+    pub tau_m_s: f64,
+    pub rated_speed_rpm: f64,
+    /// τ against which ΔP is predicted: τ_m (fixed speed), K_d (variable speed) or the suite's
+    /// required τ.
+    pub declared_tau_s: f64,
+    pub fixed_speed: bool,
+    pub speed_bands: Option<SpeedBands>,
+}
+
+/// The speed ranges of a variable-speed unit, rpm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedBands {
+    pub steady_rpm: [f64; 2],
+    pub transient_rpm: [f64; 2],
+}
+
+impl UnitDeclaration {
+    /// Rotor kinetic energy E_k = ½ τ_m P_b ν² in MJ at `speed_rpm`.
+    pub fn kinetic_energy_mj(&self, speed_rpm: f64) -> f64 {
+        let nu = speed_rpm / self.rated_speed_rpm;
+        0.5 * self.tau_m_s * self.rated_power_mw * nu * nu
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WindowKind {
+    Ramp,
+    LoadStep,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Window {
+    pub kind: WindowKind,
+    pub start_s: f64,
+    pub end_s: f64,
+}
+
+/// Ramp windows of a piecewise-linear frequency-deviation profile: every segment with a non-zero
+/// slope, collinear neighbours merged.
+pub fn windows_from_deviation(points: &[[f64; 2]]) -> Vec<Window> {
+    let mut out: Vec<Window> = Vec::new();
+    let mut last_slope = 0.0;
+    for seg in points.windows(2) {
+        let ([t0, f0], [t1, f1]) = (seg[0], seg[1]);
+        let slope = (f1 - f0) / (t1 - t0);
+        if slope.abs() < 1e-12 {
+            continue;
+        }
+        match out.last_mut() {
+            Some(w) if w.end_s == t0 && (slope - last_slope).abs() <= 1e-9 * slope.abs() => w.end_s = t1,
+            _ => out.push(Window { kind: WindowKind::Ramp, start_s: t0, end_s: t1 }),
+        }
+        last_slope = slope;
+    }
+    out
+}
+
+/// Pre-event values that ΔP and the speed excursion are measured from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Baseline {
+    pub start_s: f64,
+    pub end_s: f64,
+    pub power_mw: f64,
+    pub speed_rpm: Option<f64>,
+    pub mech_power_mw: Option<f64>,
+}
+
+/// Why a trace cannot be scored over its windows.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BaselineError {
+    NoWindows,
+    TooFewPreEventSamples { needed_from_s: f64, trace_start_s: f64, samples: usize },
+    WindowOutsideTrace { start_s: f64, end_s: f64, trace_end_s: f64 },
+}
+
+impl std::fmt::Display for BaselineError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NoWindows => write!(f, "no scoring window: the profile has no ramp or event"),
+            Self::TooFewPreEventSamples { needed_from_s, trace_start_s, samples } => write!(
+                f,
+                "too few pre-event samples: ΔP needs the {PRE_EVENT_S} s before the first window (from \
+                 {needed_from_s} s), the trace starts at {trace_start_s} s with {samples} samples there"
+            ),
+            Self::WindowOutsideTrace { start_s, end_s, trace_end_s } => {
+                write!(f, "window [{start_s}, {end_s}] s reaches past the end of the trace at {trace_end_s} s")
+            }
+        }
+    }
+}
+
+impl std::error::Error for BaselineError {}
+
+/// Mean of the named signals over the 0.5 s before the first window.
+pub fn baseline(trace: &Trace, windows: &[Window]) -> Result<Baseline, BaselineError> {
+    let first = windows.iter().map(|w| w.start_s).fold(f64::INFINITY, f64::min);
+    if !first.is_finite() {
+        return Err(BaselineError::NoWindows);
+    }
+    let (t0, t1) = trace.span_s();
+    for w in windows {
+        if w.end_s > t1 + 1e-9 {
+            return Err(BaselineError::WindowOutsideTrace { start_s: w.start_s, end_s: w.end_s, trace_end_s: t1 });
+        }
+    }
+    let a = first - PRE_EVENT_S;
+    let t = trace.time_s();
+    let samples = sample_range(t, a, first, true).len();
+    if a < t0 - 1e-9 || samples < 2 {
+        return Err(BaselineError::TooFewPreEventSamples { needed_from_s: a, trace_start_s: t0, samples });
+    }
+    Ok(Baseline {
+        start_s: a,
+        end_s: first,
+        power_mw: mean_over(t, trace.power_mw(), a, first),
+        speed_rpm: trace.speed_rpm().map(|s| mean_over(t, s, a, first)),
+        mech_power_mw: trace.channel("mech_power_mw").map(|p| mean_over(t, p, a, first)),
+    })
+}
+
+/// All metrics of one window.
+pub fn score_window(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &Window) -> WindowScore {
+    let t = trace.time_s();
+    let p = trace.power_mw();
+    let len = w.end_s - w.start_s;
+    let mut s = WindowScore::empty(w);
+
+    let fit = fit_line(t, trace.frequency_hz(), w.start_s, w.end_s);
+    let rocof = fit.map(|f| f.slope);
+    s.rocof_hz_per_s = rocof.and_then(finite);
+
+    let mean_dp = mean_over(t, p, w.start_s, w.end_s) - base.power_mw;
+    s.mean_dp_mw = finite(mean_dp);
+    s.energy_delivered_mj = finite(mean_dp * len);
+
+    let f0 = unit.nominal_frequency_hz;
+    let pb = unit.rated_power_mw;
+    let meaningful_rocof = rocof.filter(|r| r.abs() > 1e-9 * f0);
+    if let (Some(r), Some(fit)) = (meaningful_rocof, fit) {
+        let predicted = -linearised_dp(unit.declared_tau_s, r, f0, pb);
+        s.predicted_dp_mw = finite(predicted);
+        s.predicted_dp_eq7_mw = finite(eq7_fraction(unit.declared_tau_s, len, fit.at(w.start_s), fit.at(w.end_s)) * pb);
+        s.dp_ratio = finite(mean_dp / predicted);
+        s.tau_eff_s = finite((mean_dp / pb) / (-r / f0));
+
+        let sign = predicted.signum();
+        let range = sample_range(t, w.start_s, w.end_s, true);
+        let peak = range.clone().map(|i| sign * (p[i] - base.power_mw)).fold(f64::NEG_INFINITY, f64::max);
+        s.peak_dp_mw = finite(sign * peak);
+
+        let rate = (range.len().saturating_sub(1)) as f64 / len;
+        if rate < MIN_RATE_FOR_RESPONSE_TIME {
+            s.notes.push(format!(
+                "response_time_s: the trace has {rate:.1} samples/s in this window, at least \
+                 {MIN_RATE_FOR_RESPONSE_TIME} are needed"
+            ));
+        } else {
+            let target = RESPONSE_FRACTION * predicted.abs();
+            s.response_time_s =
+                range.clone().find(|&i| sign * (p[i] - base.power_mw) >= target).and_then(|i| finite(t[i] - w.start_s));
+            if s.response_time_s.is_none() {
+                s.notes.push(format!(
+                    "response_time_s: ΔP never reached {:.0} % of the predicted {predicted:.3} MW in the window",
+                    RESPONSE_FRACTION * 100.0
+                ));
+            }
+        }
+        speed_metrics(trace, unit, base, w, sign, &mut s);
+    } else {
+        s.notes.push("no frequency change in this window: nothing to predict".into());
+    }
+
+    if let Some(speed) = trace.speed_rpm() {
+        let e0 = unit.kinetic_energy_mj(interpolate(t, speed, w.start_s));
+        let e1 = unit.kinetic_energy_mj(interpolate(t, speed, w.end_s));
+        s.energy_rotor_mj = finite(e0 - e1);
+    }
+    if let (Some(pm), Some(pm0)) = (trace.channel("mech_power_mw"), base.mech_power_mw) {
+        s.energy_hydraulic_mj = finite(integrate(t, pm, w.start_s, w.end_s) - pm0 * len);
+    }
+    if unit.fixed_speed {
+        if let Some(mode) = dominant_mode(t, p, w.start_s, w.end_s) {
+            s.oscillation_hz = finite(mode.damped_hz);
+            s.damping_ratio = finite(mode.damping_ratio);
+        }
+    }
+    s
+}
+
+/// Speed extremes from window start until the speed is back near its pre-event value after the
+/// window, and the energy-based use of the speed margin in the direction the response drives it.
+fn speed_metrics(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &Window, sign: f64, s: &mut WindowScore) {
+    let (Some(speed), Some(n0)) = (trace.speed_rpm(), base.speed_rpm) else { return };
+    let t = trace.time_s();
+    let start = sample_range(t, w.start_s, w.start_s, true).start.min(t.len() - 1);
+    let after = sample_range(t, w.end_s, f64::INFINITY, true);
+    let stop = after.clone().find(|&i| (speed[i] - n0).abs() <= SPEED_RETURN_BAND_RPM).unwrap_or(t.len() - 1);
+    let slice = &speed[start..=stop.max(start)];
+    let lo = slice.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = slice.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    s.speed_min_rpm = finite(lo);
+    s.speed_max_rpm = finite(hi);
+    let Some(bands) = unit.speed_bands else { return };
+    // Injection (sign > 0) decelerates the rotor: the downward margin is used.
+    let (extreme, steady, transient) = if sign > 0.0 {
+        (lo, bands.steady_rpm[0], bands.transient_rpm[0])
+    } else {
+        (hi, bands.steady_rpm[1], bands.transient_rpm[1])
+    };
+    let use_of = |limit: f64| {
+        let avail = n0 * n0 - limit * limit;
+        if avail * sign <= 0.0 {
+            None
+        } else {
+            finite((n0 * n0 - extreme * extreme) / avail)
+        }
+    };
+    s.speed_margin_use_steady = use_of(steady);
+    s.speed_margin_use_transient = use_of(transient);
+    if s.speed_margin_use_steady.is_none() {
+        s.notes.push(format!(
+            "speed_margin_use: the pre-event speed {n0:.2} rpm is not inside the speed band in the direction of the response"
+        ));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit(tau: f64) -> UnitDeclaration {
+        UnitDeclaration {
+            id: "u".into(),
+            rated_power_mw: 400.0,
+            nominal_frequency_hz: 50.0,
+            tau_m_s: tau,
+            rated_speed_rpm: 375.0,
+            declared_tau_s: tau,
+            fixed_speed: false,
+            speed_bands: Some(SpeedBands { steady_rpm: [350.0, 381.0], transient_rpm: [340.0, 391.0] }),
+        }
+    }
+
+    /// An ideal inertial response τ·(−df/dt)/f₀·P with the rotor following an imposed speed dip.
+    fn ideal_trace(tau: f64, speed_min: f64) -> Trace {
+        let t: Vec<f64> = (0..=4000).map(|i| f64::from(i) * 1e-3).collect();
+        let f: Vec<f64> = t
+            .iter()
+            .map(|&ti| {
+                if ti < 1.0 {
+                    50.0
+                } else if ti < 2.0 {
+                    50.0 - 2.0 * (ti - 1.0)
+                } else {
+                    48.0
+                }
+            })
+            .collect();
+        let p: Vec<f64> =
+            t.iter().map(|&ti| 280.0 + if ti > 1.0 && ti <= 2.0 { tau * 2.0 / 50.0 * 400.0 } else { 0.0 }).collect();
+        let n: Vec<f64> = t
+            .iter()
+            .map(
+                |&ti| if ti < 1.0 || ti > 3.0 { 365.0 } else { 365.0 - (365.0 - speed_min) * (1.0 - (ti - 2.0).abs()) },
+            )
+            .collect();
+        Trace::new(t, f, p).unwrap().with_speed(n).unwrap()
+    }
+
+    #[test]
+    fn windows_merge_collinear_segments_and_skip_flat_ones() {
+        let w = windows_from_deviation(&[[0.0, 0.0], [1.0, 0.0], [1.5, -1.0], [2.0, -2.0], [3.0, 0.0], [4.0, 0.0]]);
+        assert_eq!(w.len(), 2);
+        assert_eq!((w[0].start_s, w[0].end_s), (1.0, 2.0));
+        assert_eq!((w[1].start_s, w[1].end_s), (2.0, 3.0));
+    }
+
+    #[test]
+    fn ideal_response_scores_its_own_tau_and_margin() {
+        let u = unit(8.0);
+        let tr = ideal_trace(8.0, 349.5);
+        let w = Window { kind: WindowKind::Ramp, start_s: 1.0, end_s: 2.0 };
+        let b = baseline(&tr, &[w]).unwrap();
+        assert!((b.power_mw - 280.0).abs() < 1e-9);
+        let s = score_window(&tr, &u, &b, &w);
+        assert!((s.rocof_hz_per_s.unwrap() + 2.0).abs() < 1e-9);
+        assert!((s.predicted_dp_mw.unwrap() - 128.0).abs() < 1e-9);
+        // The step at the window's start costs one trapezoid half-sample: 0.5 ms of 1 s.
+        assert!((s.tau_eff_s.unwrap() - 8.0).abs() < 8.0 * 1e-3, "{s:?}");
+        assert!((s.response_time_s.unwrap() - 0.001).abs() < 1e-9);
+        // X-Val: model-spec V3 (ν_min 349.5 rpm ⇒ 103 % steady, 63 % transient).
+        assert!((s.speed_margin_use_steady.unwrap() - 1.0326).abs() < 1e-3);
+        assert!((s.speed_margin_use_transient.unwrap() - 0.6284).abs() < 1e-3);
+        assert!(s.oscillation_hz.is_none(), "variable-speed units get no oscillation metric");
+    }
+
+    #[test]
+    fn missing_pre_event_data_is_an_error_not_a_guess() {
+        let tr = ideal_trace(8.0, 350.0);
+        let w = Window { kind: WindowKind::Ramp, start_s: 0.2, end_s: 1.0 };
+        assert!(matches!(baseline(&tr, &[w]), Err(BaselineError::TooFewPreEventSamples { .. })));
+        let late = Window { kind: WindowKind::Ramp, start_s: 3.0, end_s: 9.0 };
+        assert!(matches!(baseline(&tr, &[late]), Err(BaselineError::WindowOutsideTrace { .. })));
+    }
+
+    #[test]
+    fn low_sample_rate_nulls_response_time_with_a_reason() {
+        let t: Vec<f64> = (0..=40).map(|i| f64::from(i) * 0.1).collect();
+        let f: Vec<f64> = t.iter().map(|&ti| if ti < 1.0 { 50.0 } else { 50.0 - (ti - 1.0).min(1.0) }).collect();
+        let p = vec![100.0; t.len()];
+        let tr = Trace::new(t, f, p).unwrap();
+        let w = Window { kind: WindowKind::Ramp, start_s: 1.0, end_s: 2.0 };
+        let s = score_window(&tr, &unit(8.0), &baseline(&tr, &[w]).unwrap(), &w);
+        assert!(s.response_time_s.is_none());
+        assert!(s.notes.iter().any(|n| n.contains("samples/s")), "{:?}", s.notes);
+    }
+}

@@ -1,0 +1,60 @@
+//! Command-line definitions (clap derive). Parsing only; the commands live in `app`.
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Debug, Parser)]
+#[command(name = "inertia-score", version, about = "Scores how well a generating unit delivers inertia to the grid")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// The paper's analytic predictions: eq. (5) linearised and eq. (7) in both directions.
+    Predict {
+        /// Mechanical time constant τ_m = J·ω²/P, s.
+        #[arg(long = "tau-m", value_name = "S")]
+        tau_m: f64,
+        /// Rated power the prediction is expressed on (Σ|P_n| for several units), MW.
+        #[arg(long = "rated-mw", value_name = "MW")]
+        rated_mw: f64,
+        /// Rate of change of frequency, Hz/s (magnitude; both directions are reported).
+        #[arg(long, value_name = "HZ_PER_S", allow_hyphen_values = true)]
+        rocof: f64,
+        /// Duration of the frequency change, s.
+        #[arg(long, value_name = "S", default_value_t = 1.0)]
+        window: f64,
+        /// Initial electrical angular speed ω₁, rad/s (default 2π·nominal).
+        #[arg(long, value_name = "RAD_S")]
+        omega1: Option<f64>,
+        /// Nominal grid frequency, Hz.
+        #[arg(long = "nominal-hz", value_name = "HZ", default_value_t = 50.0)]
+        nominal_hz: f64,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Simulate one unit on one profile and write the trace (CSV).
+    Simulate {
+        #[arg(long, value_name = "UNIT.toml")]
+        unit: PathBuf,
+        #[arg(long, value_name = "PROFILE.toml")]
+        profile: PathBuf,
+        /// Trace file to write (default: standard output).
+        #[arg(long, value_name = "trace.csv")]
+        out: Option<PathBuf>,
+        /// Integration step, s.
+        #[arg(long, value_name = "S", default_value_t = 1e-3)]
+        step: f64,
+    },
+    /// Simulate and score every case of a suite; write scores.json and traces.
+    Run {
+        #[arg(value_name = "SUITE.toml")]
+        suite: PathBuf,
+        /// Report folder (default: reports/<suite id>/).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+}

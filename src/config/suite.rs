@@ -1,0 +1,79 @@
+//! Suite files: which units run which profiles, with which solver settings and thresholds.
+//! Paths inside a suite are relative to the suite file.
+
+use super::{check, read_toml, Checker};
+use crate::error::Result;
+use inertia_metrics::Thresholds;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuiteFile {
+    pub id: String,
+    pub title: String,
+    #[serde(default)]
+    pub solver: SolverSection,
+    pub case: Vec<CaseSpec>,
+    #[serde(default)]
+    pub thresholds: Thresholds,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSection {
+    /// Fixed RK4 step, s (model-spec §11: 1 ms).
+    pub step_s: f64,
+}
+
+impl Default for SolverSection {
+    fn default() -> Self {
+        Self { step_s: 1e-3 }
+    }
+}
+
+impl SolverSection {
+    /// Largest step accepted: 10 ms (model-spec §11: ≤ 5 ms is accurate, 10 ms still converges).
+    pub const MAX_STEP_S: f64 = 0.01;
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseSpec {
+    pub unit: PathBuf,
+    pub profiles: Vec<PathBuf>,
+    /// τ the unit must show, when the suite requires one other than its declaration.
+    pub required_tau_s: Option<f64>,
+}
+
+impl SuiteFile {
+    pub fn load(path: &Path) -> Result<Self> {
+        let suite: Self = read_toml(path, "suite")?;
+        check(path, "suite", suite.problems())?;
+        Ok(suite)
+    }
+
+    pub fn problems(&self) -> Vec<crate::error::Problem> {
+        let mut c = Checker::default();
+        c.id("id", &self.id);
+        let h = self.solver.step_s;
+        if !(h.is_finite() && h > 0.0 && h <= SolverSection::MAX_STEP_S) {
+            c.push("solver.step_s", format!("must be in (0, {}] s, got {h}", SolverSection::MAX_STEP_S));
+        }
+        if self.case.is_empty() {
+            c.push("case", "a suite needs at least one [[case]]");
+        }
+        for (i, case) in self.case.iter().enumerate() {
+            if case.profiles.is_empty() {
+                c.push(format!("case[{i}].profiles"), "lists no profile");
+            }
+            if let Some(t) = case.required_tau_s {
+                c.positive(&format!("case[{i}].required_tau_s"), t);
+            }
+        }
+        for (key, reason) in self.thresholds.problems() {
+            c.push(format!("thresholds.{key}"), reason);
+        }
+        c.problems
+    }
+}

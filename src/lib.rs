@@ -1,0 +1,17 @@
+//! `inertia-score`: simulate a generating unit's inertial response to standard grid events and
+//! score it. The binary (`main.rs`) only parses arguments, calls [`app::execute`] and maps the
+//! result to an exit code; everything else is library code that never prints.
+//!
+//! Map: `config` (input files) → `model` (physics) → `solver` (RK4) → `runner` (suite → cases →
+//! traces → scorecards, using the `inertia-metrics` crate) → `report` (files). See ARCHITECTURE.md.
+
+pub mod app;
+pub mod cli;
+pub mod config;
+pub mod error;
+pub mod model;
+pub mod report;
+pub mod runner;
+pub mod solver;
+
+pub use error::{Error, Result};

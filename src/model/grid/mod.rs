@@ -1,0 +1,3 @@
+//! Grid models: what the unit is connected to.
+
+pub mod infinite;

@@ -1,0 +1,233 @@
+//! Fixed-speed synchronous machine behind a transformer on a bus of known frequency
+//! (model-spec §8.2 classical, §8.3 one-axis), with constant excitation and mechanical power or
+//! torque held at its initial value (governor frozen).
+//!
+//! States: δ (rotor angle against the bus voltage phasor, rad), ν (rotor speed, pu) and, for the
+//! one-axis model, E'_q (pu). Damping is asynchronous power D·(ν − ν_g)·ν referenced to the
+//! grid speed, part of P_e so that the energy balance closes. Per unit on the unit's power base.
+
+use super::rotor;
+use crate::config::unit::{MachineModel, MachineSection, Mechanical};
+
+/// Parameters on the unit's power base, derived from the unit file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SyncParams {
+    pub model: MachineModel,
+    pub mechanical: Mechanical,
+    pub tau_m_s: f64,
+    /// Electrical base angular speed 2π·f₀, rad/s.
+    pub omega0: f64,
+    /// X'_d + x_e: the classical model's transient reactance to the bus.
+    pub x_transient: f64,
+    /// X_d + x_e and X_q + x_e (one-axis).
+    pub x_d: f64,
+    pub x_q: f64,
+    pub t_d0_s: f64,
+    pub bus_voltage: f64,
+    pub p0: f64,
+    pub q0: f64,
+}
+
+impl SyncParams {
+    /// Converts the machine section (reactances on `rating_mva`) to the power base.
+    pub fn from_section(m: &MachineSection, rated_mw: f64, nominal_hz: f64, tau_m_s: f64, p0_mw: f64) -> Self {
+        let to_base = rated_mw / m.rating_mva.unwrap_or(rated_mw);
+        let x_e = (m.transformer_x_pu + m.x_grid_pu) * to_base;
+        Self {
+            model: m.model,
+            mechanical: m.mechanical,
+            tau_m_s,
+            omega0: 2.0 * std::f64::consts::PI * nominal_hz,
+            x_transient: m.x_d_transient_pu * to_base + x_e,
+            x_d: m.x_d_pu * to_base + x_e,
+            x_q: m.x_q_pu * to_base + x_e,
+            t_d0_s: m.t_d0_transient_s,
+            bus_voltage: m.bus_voltage_pu,
+            p0: p0_mw / rated_mw,
+            q0: m.initial_reactive_mvar / rated_mw,
+        }
+    }
+}
+
+/// The machine with its steady-state operating point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SyncMachine {
+    p: SyncParams,
+    /// Classical: |E'|; one-axis: E_fd (both held constant).
+    excitation: f64,
+    delta0: f64,
+    eq0: f64,
+    /// Damping coefficient D, pu power per pu slip.
+    damping: f64,
+    p_mech0: f64,
+    /// Synchronising coefficient ∂P_e/∂δ at the operating point (K_s or K_1).
+    k_sync: f64,
+}
+
+/// State indices.
+pub const DELTA: usize = 0;
+pub const NU: usize = 1;
+pub const EQ: usize = 2;
+
+impl SyncMachine {
+    /// Steady-state initialisation of model-spec §10.4. `damping` is either a ratio of the
+    /// electromechanical mode (`Ok`) or a coefficient (`Err`).
+    pub fn new(p: SyncParams, damping: Damping) -> Self {
+        let v = p.bus_voltage;
+        // Stator current phasor I = conj(S / V) with V on the real axis.
+        let (i_re, i_im) = (p.p0 / v, -p.q0 / v);
+        let (excitation, delta0, eq0, k_sync) = match p.model {
+            MachineModel::Classical => {
+                // E' = V + jX·I
+                let (e_re, e_im) = (v - p.x_transient * i_im, p.x_transient * i_re);
+                let e = e_re.hypot(e_im);
+                let d0 = e_im.atan2(e_re);
+                (e, d0, e, e * v * d0.cos() / p.x_transient)
+            }
+            MachineModel::OneAxis => {
+                let (eq_re, eq_im) = (v - p.x_q * i_im, p.x_q * i_re);
+                let d0 = eq_im.atan2(eq_re);
+                let phi = i_im.atan2(i_re);
+                let i_mag = i_re.hypot(i_im);
+                let i_d = i_mag * (d0 - phi).sin();
+                let eq0 = v * d0.cos() + p.x_transient * i_d;
+                let e_fd = eq0 + (p.x_d - p.x_transient) * i_d;
+                let k1 =
+                    eq0 * v / p.x_transient * d0.cos() + v * v * (1.0 / p.x_q - 1.0 / p.x_transient) * (2.0 * d0).cos();
+                (e_fd, d0, eq0, k1)
+            }
+        };
+        let mut m = Self { p, excitation, delta0, eq0, damping: 0.0, p_mech0: 0.0, k_sync };
+        m.damping = match damping {
+            Damping::Ratio(zeta) => 2.0 * zeta * m.natural_frequency_rad_s() * p.tau_m_s,
+            Damping::Coefficient(d) => d,
+        };
+        m.p_mech0 = m.synchronous_power(&m.initial_state());
+        m
+    }
+
+    pub fn dim(&self) -> usize {
+        match self.p.model {
+            MachineModel::Classical => 2,
+            MachineModel::OneAxis => 3,
+        }
+    }
+
+    pub fn initial_state(&self) -> Vec<f64> {
+        let mut x = vec![self.delta0, 1.0];
+        if self.p.model == MachineModel::OneAxis {
+            x.push(self.eq0);
+        }
+        x
+    }
+
+    /// Undamped natural frequency of the electromechanical mode, √(ω₀K/τ_m), rad/s.
+    pub fn natural_frequency_rad_s(&self) -> f64 {
+        (self.p.omega0 * self.k_sync / self.p.tau_m_s).sqrt()
+    }
+
+    /// Damping ratio of the electromechanical mode, D/(2τ_m ω_n).
+    pub fn damping_ratio(&self) -> f64 {
+        self.damping / (2.0 * self.p.tau_m_s * self.natural_frequency_rad_s())
+    }
+
+    pub fn damping_coefficient(&self) -> f64 {
+        self.damping
+    }
+
+    /// d-axis stator current (one-axis model).
+    fn i_d(&self, x: &[f64]) -> f64 {
+        (x[EQ] - self.p.bus_voltage * x[DELTA].cos()) / self.p.x_transient
+    }
+
+    /// Electrical power without the damping term.
+    pub fn synchronous_power(&self, x: &[f64]) -> f64 {
+        let v = self.p.bus_voltage;
+        match self.p.model {
+            MachineModel::Classical => self.excitation * v / self.p.x_transient * x[DELTA].sin(),
+            MachineModel::OneAxis => {
+                let (vd, vq) = (v * x[DELTA].sin(), v * x[DELTA].cos());
+                vd * self.i_d(x) + vq * vd / self.p.x_q
+            }
+        }
+    }
+
+    /// Asynchronous (damper) power D·(ν − ν_g)·ν.
+    pub fn damping_power(&self, x: &[f64], nu_g: f64) -> f64 {
+        self.damping * (x[NU] - nu_g) * x[NU]
+    }
+
+    /// Electrical power delivered to the bus, pu.
+    pub fn electrical_power(&self, x: &[f64], nu_g: f64) -> f64 {
+        self.synchronous_power(x) + self.damping_power(x, nu_g)
+    }
+
+    /// Mechanical power on the shaft, pu.
+    pub fn mechanical_power(&self, x: &[f64]) -> f64 {
+        match self.p.mechanical {
+            Mechanical::ConstantPower => self.p_mech0,
+            Mechanical::ConstantTorque => self.p_mech0 * x[NU],
+        }
+    }
+
+    pub fn derivatives(&self, x: &[f64], nu_g: f64, dx: &mut [f64]) {
+        dx[DELTA] = self.p.omega0 * (x[NU] - nu_g);
+        dx[NU] = rotor::acceleration(self.p.tau_m_s, x[NU], self.mechanical_power(x), self.electrical_power(x, nu_g));
+        if self.p.model == MachineModel::OneAxis {
+            dx[EQ] = (self.excitation - x[EQ] - (self.p.x_d - self.p.x_transient) * self.i_d(x)) / self.p.t_d0_s;
+        }
+    }
+
+    pub fn params(&self) -> &SyncParams {
+        &self.p
+    }
+}
+
+/// How damping is given.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Damping {
+    Ratio(f64),
+    Coefficient(f64),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frades(model: MachineModel) -> SyncMachine {
+        let section = MachineSection { model, rating_mva: Some(420.0), ..MachineSection::default() };
+        SyncMachine::new(SyncParams::from_section(&section, 400.0, 50.0, 7.9, 280.0), Damping::Ratio(0.2))
+    }
+
+    #[test]
+    fn classical_operating_point_and_mode_match_model_spec() {
+        let m = frades(MachineModel::Classical);
+        // X-Val: model-spec §8.2: X = 0.400, K_s = 2.5, f_n = 1.59 Hz, D = 31.5.
+        assert!((m.params().x_transient - 0.4).abs() < 1e-12);
+        assert!((m.k_sync - 2.5).abs() < 1e-12);
+        assert!((m.natural_frequency_rad_s() / (2.0 * std::f64::consts::PI) - 1.587).abs() < 1e-3);
+        assert!((m.damping_coefficient() - 31.5).abs() < 0.05);
+    }
+
+    #[test]
+    fn one_axis_operating_point_matches_model_spec() {
+        let m = frades(MachineModel::OneAxis);
+        // X-Val: model-spec §10.4: δ₀ = 27.2°, E_fd = 1.231, K_1 = 1.60; §8.4: f_n = 1.270 Hz.
+        assert!((m.delta0.to_degrees() - 27.2).abs() < 0.05, "{}", m.delta0.to_degrees());
+        assert!((m.excitation - 1.231).abs() < 1e-3, "{}", m.excitation);
+        assert!((m.k_sync - 1.60).abs() < 0.005, "{}", m.k_sync);
+        assert!((m.natural_frequency_rad_s() / (2.0 * std::f64::consts::PI) - 1.270).abs() < 2e-3);
+    }
+
+    #[test]
+    fn both_models_start_in_steady_state_at_the_dispatch() {
+        for model in [MachineModel::Classical, MachineModel::OneAxis] {
+            let m = frades(model);
+            let x = m.initial_state();
+            let mut dx = vec![0.0; m.dim()];
+            m.derivatives(&x, 1.0, &mut dx);
+            assert!(dx.iter().all(|d| d.abs() < 1e-9), "{model:?}: {dx:?}");
+            assert!((m.electrical_power(&x, 1.0) - 0.7).abs() < 1e-12);
+        }
+    }
+}
