@@ -121,7 +121,7 @@ fn simulate_cmd(unit: &Path, profile: &Path, out: Option<&Path>, step: f64) -> R
 
 fn run_cmd(suite: &Path, out: Option<PathBuf>) -> Result<Outcome> {
     let run = runner::run_suite(suite)?;
-    let out = out.unwrap_or_else(|| Path::new("reports").join(&run.suite.id));
+    let out = out.unwrap_or_else(|| Path::new("reports").join(&run.id));
     let written = write_reports(&run, &out)?;
     let mut s = summary(&run);
     let _ = writeln!(s, "reports: {}", written.display());
@@ -147,7 +147,7 @@ fn fmt_opt(v: Option<f64>, prec: usize) -> String {
 /// A terminal table: one row per window, then the suite verdict.
 pub fn summary(run: &SuiteRun) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "suite {} — {}", run.suite.id, run.suite.title);
+    let _ = writeln!(s, "suite {} — {}", run.id, run.title);
     let _ = writeln!(
         s,
         "{:<44} {:>9} {:>10} {:>10} {:>7} {:>7} {:>8}  verdict",

@@ -102,20 +102,32 @@ pub fn score_trace(
     })
 }
 
-/// One simulated and scored case.
+/// One scored case: the scores, the trace they came from, and what a report needs to say where
+/// they came from.
 pub struct CaseRun {
     pub score: CaseScore,
     pub trace: Trace,
+    pub declaration: UnitDeclaration,
+    pub unit_name: String,
     pub unit_path: PathBuf,
-    pub profile_path: PathBuf,
+    /// The profile file, or `None` for a measured trace scored without one.
+    pub profile_path: Option<PathBuf>,
     pub profile_source: String,
+    /// The trace file, for a measured trace.
+    pub trace_path: Option<PathBuf>,
     pub natural_frequency_hz: Option<f64>,
 }
 
-/// A whole suite's results.
+/// The results of one run (`run` over a suite, or `score` over a trace): what every report
+/// writer reads.
 pub struct SuiteRun {
-    pub suite: SuiteFile,
-    pub suite_path: PathBuf,
+    pub id: String,
+    pub title: String,
+    /// The suite file, when the run came from one.
+    pub suite_path: Option<PathBuf>,
+    /// Integration step, for simulated runs.
+    pub step_s: Option<f64>,
+    pub thresholds: Thresholds,
     pub scorecard: Scorecard,
     pub cases: Vec<CaseRun>,
 }
@@ -175,9 +187,12 @@ pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
             cases.push(CaseRun {
                 score,
                 trace,
+                declaration: decl.clone(),
+                unit_name: unit.name.clone(),
                 unit_path: unit_path.clone(),
-                profile_path,
+                profile_path: Some(profile_path),
                 profile_source: profile.source.clone(),
+                trace_path: None,
                 natural_frequency_hz: model.natural_frequency_hz(),
             });
         }
@@ -188,5 +203,13 @@ pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
         pass: cases.iter().all(|c| c.score.pass),
         cases: cases.iter().map(|c| c.score.clone()).collect(),
     };
-    Ok(SuiteRun { suite, suite_path: suite_path.to_owned(), scorecard, cases })
+    Ok(SuiteRun {
+        id: suite.id,
+        title: suite.title,
+        suite_path: Some(suite_path.to_owned()),
+        step_s: Some(suite.solver.step_s),
+        thresholds: suite.thresholds,
+        scorecard,
+        cases,
+    })
 }
