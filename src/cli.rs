@@ -13,6 +13,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// The paper's analytic predictions: eq. (5) linearised and eq. (7) in both directions.
+    #[command(allow_negative_numbers = true)]
     Predict {
         /// Mechanical time constant τ_m = J·ω²/P, s.
         #[arg(long = "tau-m", value_name = "S")]
@@ -21,7 +22,7 @@ pub enum Command {
         #[arg(long = "rated-mw", value_name = "MW")]
         rated_mw: f64,
         /// Rate of change of frequency, Hz/s (magnitude; both directions are reported).
-        #[arg(long, value_name = "HZ_PER_S", allow_hyphen_values = true)]
+        #[arg(long, value_name = "HZ_PER_S")]
         rocof: f64,
         /// Duration of the frequency change, s.
         #[arg(long, value_name = "S", default_value_t = 1.0)]

@@ -182,8 +182,13 @@ pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
             let mut model = build_case(&unit, &profile, suite.solver.step_s)
                 .map_err(|p| case_error(&unit_path, &profile_path, suite_path, p))?;
             let trace = simulate_model(model.as_mut(), &profile, suite.solver.step_s);
-            let score = score_trace(&id, &trace, &decl, &profile.id, &profile.windows(), &suite.thresholds)
-                .map_err(|e| Error::Scoring { context: format!("case `{id}`"), message: e.to_string() })?;
+            let score =
+                score_trace(&id, &trace, &decl, &profile.id, &profile.windows(), &suite.thresholds).map_err(|e| {
+                    Error::Scoring {
+                        context: format!("case `{id}` (profile `{}`)", profile_path.display()),
+                        message: e.to_string(),
+                    }
+                })?;
             cases.push(CaseRun {
                 score,
                 trace,

@@ -186,8 +186,10 @@ pub fn score_window(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &
             ));
         } else {
             let target = RESPONSE_FRACTION * predicted.abs();
-            s.response_time_s =
-                range.clone().find(|&i| sign * (p[i] - base.power_mw) >= target).and_then(|i| finite(t[i] - w.start_s));
+            s.response_time_s = range
+                .clone()
+                .find(|&i| sign * (p[i] - base.power_mw) >= target)
+                .and_then(|i| finite(round_ns(t[i] - w.start_s)));
             if s.response_time_s.is_none() {
                 s.notes.push(format!(
                     "response_time_s: ΔP never reached {:.0} % of the predicted {predicted:.3} MW in the window",
@@ -215,6 +217,11 @@ pub fn score_window(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &
         }
     }
     s
+}
+
+/// A time difference rounded to the nanosecond, so `1.128 − 1.0` reports as `0.128`.
+fn round_ns(dt: f64) -> f64 {
+    (dt * 1e9).round() / 1e9
 }
 
 /// Speed extremes from window start until the speed is back near its pre-event value after the

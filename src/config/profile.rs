@@ -137,12 +137,11 @@ impl ProfileFile {
             }
         }
         if c.problems.is_empty() {
+            // A profile without windows may be simulated (a flat start); scoring it is refused
+            // where the windows are needed.
             let ws = self.windows();
-            if ws.is_empty() {
-                c.push("grid", "the profile has no ramp to score: give a frequency change or a [[window]]");
-            }
             let first = ws.iter().map(|w| w.start_s).fold(f64::INFINITY, f64::min);
-            if first < inertia_metrics::window::PRE_EVENT_S {
+            if first.is_finite() && first < inertia_metrics::window::PRE_EVENT_S {
                 c.push(
                     "grid",
                     format!(

@@ -1,0 +1,137 @@
+//! The fixed-speed synchronous machine on an infinite bus against the paper and model-spec V2,
+//! V3b and §8 (oscillation).
+
+use crate::common::*;
+use inertia_score::config::{ProfileFile, UnitFile};
+
+#[test]
+fn v2_classical_mean_dp_matches_reference_and_paper() {
+    // X-Val: model-spec V2 classical column [REF] (±1 %) and paper Table 1 [NIC] (±5 %).
+    for (r, reference, paper) in [(0.5, 31.6, 31.0), (1.0, 62.8, 63.0), (2.0, 124.3, 127.0)] {
+        let (c, _) = run_case(&fixed_speed_unit(&[]), &ramp_hold(r, 1.0, 10.0), 1e-3);
+        let mean = first_window(&c).mean_dp_mw.unwrap();
+        assert!(rel(mean, reference) < 0.01, "{r} Hz/s: {mean} MW vs REF {reference}");
+        assert!(rel(mean, paper) < 0.05, "{r} Hz/s: {mean} MW vs paper {paper}");
+    }
+}
+
+#[test]
+fn v2_one_axis_mean_dp_matches_reference() {
+    // X-Val: model-spec V2 one-axis column [REF].
+    let unit = fixed_speed_unit(&[("model = \"classical\"", "model = \"one-axis\"")]);
+    for (r, reference) in [(0.5, 30.6), (1.0, 61.0), (2.0, 120.9)] {
+        let (c, _) = run_case(&unit, &ramp_hold(r, 1.0, 10.0), 1e-3);
+        let mean = first_window(&c).mean_dp_mw.unwrap();
+        assert!(rel(mean, reference) < 0.01, "{r} Hz/s: {mean} MW vs REF {reference}");
+    }
+}
+
+#[test]
+fn v2_halving_inertia_halves_the_response() {
+    // X-Val: model-spec V2 row "2.0, τ_m = 3.95": 61.7 MW classical [REF]; paper Table 1 row 4: 63 MW.
+    let unit = fixed_speed_unit(&[("tau_m_s = 7.9", "tau_m_s = 3.95")]);
+    let (c, _) = run_case(&unit, &ramp_hold(2.0, 1.0, 10.0), 1e-3);
+    let mean = first_window(&c).mean_dp_mw.unwrap();
+    assert!(rel(mean, 61.7) < 0.01, "{mean}");
+    assert!(rel(mean, 63.0) < 0.05, "{mean}");
+}
+
+#[test]
+fn v2_first_swing_peak_matches_reference() {
+    // X-Val: model-spec V2 "classical first peak" [REF].
+    for (r, peak) in [(0.5, 49.5), (1.0, 98.6), (2.0, 195.3)] {
+        let (c, _) = run_case(&fixed_speed_unit(&[]), &ramp_hold(r, 1.0, 10.0), 1e-3);
+        let got = first_window(&c).peak_dp_mw.unwrap();
+        assert!(rel(got, peak) < 0.005, "{r} Hz/s: peak {got} vs {peak}");
+    }
+}
+
+#[test]
+fn v3b_bundled_profiles_inject_on_the_fall_and_absorb_on_the_rise() {
+    // X-Val: model-spec V3b, fixed speed classical rows [REF] (±0.5 %).
+    let unit = UnitFile::load(&bundled("units/frades2-fixed-speed.toml")).unwrap();
+    for (file, falling, rising) in
+        [("rocof-0.5hz-2s", 31.26, -31.24), ("rocof-1hz-1s", 62.81, -63.76), ("rocof-2hz-1s", 124.27, -126.41)]
+    {
+        let prof = ProfileFile::load(&bundled(&format!("profiles/{file}.toml"))).unwrap();
+        let text_u = std::fs::read_to_string(bundled("units/frades2-fixed-speed.toml")).unwrap();
+        let text_p = std::fs::read_to_string(bundled(&format!("profiles/{file}.toml"))).unwrap();
+        let (c, _) = run_case(&text_u, &text_p, 1e-3);
+        assert_eq!(c.windows.len(), 2, "{file}: a down and an up window");
+        assert_eq!(prof.windows().len(), 2);
+        let (down, up) = (c.windows[0].mean_dp_mw.unwrap(), c.windows[1].mean_dp_mw.unwrap());
+        assert!(down > 0.0 && up < 0.0, "{file}: injection then absorption, got {down} / {up}");
+        assert!(rel(down, falling) < 0.005, "{file}: falling {down} vs {falling}");
+        assert!(rel(up, rising) < 0.005, "{file}: rising {up} vs {rising}");
+        assert!(c.pass, "{file}: the synchronous machine meets its own τ_m: {:?}", c.verdicts);
+        assert_eq!(unit.tau_m_s, 7.9);
+    }
+}
+
+#[test]
+fn tau_eff_of_the_synchronous_machine_is_its_inertia() {
+    // X-Val: model-spec §13 [REF]: τ_eq at 2 Hz/s, SM classical = 7.77 s.
+    let (c, _) = run_case(&fixed_speed_unit(&[]), &ramp_hold(2.0, 1.0, 10.0), 1e-3);
+    let w = first_window(&c);
+    assert!((w.tau_eff_s.unwrap() - 7.77).abs() < 0.02, "{:?}", w.tau_eff_s);
+    assert!((w.rocof_hz_per_s.unwrap() + 2.0).abs() < 1e-9);
+    // X-Val: eq. (5) with the 400 MW base: 7.9·(2/50)·400 = 126.4 MW.
+    assert!((w.predicted_dp_mw.unwrap() - 126.4).abs() < 1e-9);
+    assert!(w.response_time_s.unwrap() < 0.5);
+}
+
+#[test]
+fn oscillation_matches_the_analytic_mode_of_each_model_and_damps() {
+    // X-Val: model-spec §8.2 / V2: classical f_n = 1.587 Hz (damped 1.555 Hz); §8.3: one-axis 1.270 Hz.
+    for (model, f_n) in [("classical", 1.587), ("one-axis", 1.270)] {
+        let unit = fixed_speed_unit(&[("model = \"classical\"", &format!("model = \"{model}\""))]);
+        let (c, trace) = run_case(&unit, &ramp_hold(0.5, 1.0, 10.0), 1e-3);
+        let w = first_window(&c);
+        let f = w.oscillation_hz.expect("a fixed-speed unit has a measured mode");
+        assert!(rel(f, f_n) < 0.03, "{model}: measured {f} Hz vs analytic {f_n} Hz");
+        let zeta = w.damping_ratio.unwrap();
+        assert!(zeta > 0.1 && zeta < 0.3, "{model}: damping ratio {zeta}");
+        // The swing damps: once the frequency is held, P_e returns to P_m = P_0 (damper power
+        // vanishes at zero slip), and nothing of the first swing is left in the last second.
+        let p0 = trace.power_mw()[0];
+        let late = trace
+            .time_s()
+            .iter()
+            .zip(trace.power_mw())
+            .filter(|(t, _)| **t > 9.0)
+            .map(|(_, p)| (p - p0).abs())
+            .fold(0.0, f64::max);
+        assert!(late < 0.01 * w.peak_dp_mw.unwrap(), "{model}: {late} MW still swinging");
+    }
+    let m = inertia_score::model::build_case(
+        &UnitFile::load(&bundled("units/frades2-fixed-speed.toml")).unwrap(),
+        &ProfileFile::load(&bundled("profiles/rocof-1hz-1s.toml")).unwrap(),
+        1e-3,
+    )
+    .unwrap();
+    assert!((m.natural_frequency_hz().unwrap() - 1.587).abs() < 1e-3);
+}
+
+#[test]
+fn a_60_hz_unit_of_another_rating_scores_from_its_file_alone() {
+    // A 60 Hz, 250 MW, 10-pole-pair (360 rpm) machine with τ_m = 5 s on a 1.5 Hz/s ramp:
+    // eq. (5) gives τ_m·(r/f₀)·P = 5·(1.5/60)·250 = 31.25 MW.
+    let unit = fixed_speed_unit(&[
+        ("id = \"frades2-fixed-speed\"", "id = \"other-60hz\""),
+        ("rated_power_mw = 400.0", "rated_power_mw = 250.0"),
+        ("nominal_frequency_hz = 50.0", "nominal_frequency_hz = 60.0"),
+        ("tau_m_s = 7.9", "tau_m_s = 5.0"),
+        ("rated_speed_rpm = 375.0", "rated_speed_rpm = 360.0"),
+        ("initial_power_mw = 280.0", "initial_power_mw = 150.0"),
+        ("rating_mva = 420.0", "rating_mva = 270.0"),
+    ]);
+    let (c, trace) = run_case(&unit, &ramp_hold(1.5, 1.0, 10.0), 1e-3);
+    let w = first_window(&c);
+    let expected = 5.0 * 1.5 / 60.0 * 250.0;
+    assert!((w.predicted_dp_mw.unwrap() - expected).abs() < 1e-9);
+    assert!(rel(w.mean_dp_mw.unwrap(), expected) < 0.03, "{:?} vs {expected}", w.mean_dp_mw);
+    assert!((trace.frequency_hz()[0] - 60.0).abs() < 1e-12);
+    assert!((trace.speed_rpm().unwrap()[0] - 360.0).abs() < 1e-12);
+    // The mode scales with the 60 Hz base: ω_n = √(2π·60·K_s/τ_m).
+    assert!(w.oscillation_hz.is_some());
+}
