@@ -53,24 +53,16 @@ pub fn simulate_model(model: &mut dyn CaseModel, profile: &ProfileFile, step_s: 
     let mut extra: Vec<Vec<f64>> = names.iter().map(|_| Vec::with_capacity(n)).collect();
     let mut row = vec![0.0; names.len()];
     let mut x = model.initial_state();
-    // The observer needs the model immutably while `integrate` holds it mutably, so signals are
-    // computed from a recorded copy of the states afterwards only when necessary; here we record
-    // states and evaluate signals in a second pass over them.
-    let dim = x.len();
-    let mut states = Vec::with_capacity(n * dim);
-    integrate(model, &mut x, &grid, |ti, xi| {
+    integrate(model, &mut x, &grid, |m, ti, xi| {
+        let sig = m.signals(ti, xi, &mut row);
         t.push(ti);
-        states.extend_from_slice(xi);
-    });
-    for (k, &ti) in t.iter().enumerate() {
-        let sig = model.signals(ti, &states[k * dim..(k + 1) * dim], &mut row);
         f.push(sig.frequency_hz);
         p.push(sig.power_mw);
         s.push(sig.speed_rpm);
         for (col, v) in extra.iter_mut().zip(&row) {
             col.push(*v);
         }
-    }
+    });
     let mut trace =
         Trace::new(t, f, p).and_then(|tr| tr.with_speed(s)).expect("the step grid increases and the model is finite");
     for (name, col) in names.into_iter().zip(extra) {

@@ -92,21 +92,22 @@ impl StepGrid {
     }
 }
 
-/// Integrates `sys` over the grid from state `x`, calling `observe(t, x)` at every grid point
-/// (the initial one included).
+/// Integrates `sys` over the grid from state `x`, calling `observe(sys, t, x)` at every grid
+/// point (the initial one included), after the post-step hook: what is observed at `t` has its
+/// clamps applied and the discrete events due at `t` switched.
 pub fn integrate<D: Dynamics + ?Sized>(
     sys: &mut D,
     x: &mut [f64],
     grid: &StepGrid,
-    mut observe: impl FnMut(f64, &[f64]),
+    mut observe: impl FnMut(&D, f64, &[f64]),
 ) {
     let mut rk = Rk4::new(sys.dim());
     let ts = grid.times();
-    observe(ts[0], x);
+    observe(sys, ts[0], x);
     for w in ts.windows(2) {
         rk.step(sys, w[0], w[1] - w[0], x);
         sys.after_step(w[1], x);
-        observe(w[1], x);
+        observe(sys, w[1], x);
     }
 }
 
@@ -140,7 +141,7 @@ mod tests {
         let run = |h: f64| {
             let g = StepGrid::new(1.0, h, &[]);
             let mut x = [1.0];
-            integrate(&mut Decay, &mut x, &g, |_, _| {});
+            integrate(&mut Decay, &mut x, &g, |_, _, _| {});
             (x[0] - (-1.0_f64).exp()).abs()
         };
         let ratio = run(0.1) / run(0.05);

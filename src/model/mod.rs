@@ -10,7 +10,7 @@ pub mod rotor;
 pub mod synchronous;
 
 use crate::config::profile::GridSection;
-use crate::config::unit::{MachineModel, Technology};
+use crate::config::unit::Technology;
 use crate::config::{ProfileFile, UnitFile};
 use crate::error::Problem;
 use crate::solver::Dynamics;
@@ -39,56 +39,79 @@ pub trait CaseModel: Dynamics {
     }
 }
 
-/// A fixed-speed synchronous machine on an infinite bus with imposed frequency.
-pub struct SyncOnInfiniteBus {
-    machine: SyncMachine,
-    grid: FrequencyProfile,
-    rated_mw: f64,
-    rated_rpm: f64,
+/// Power and speed bases that turn a unit's per-unit signals into MW and rpm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bases {
+    pub power_mw: f64,
+    pub speed_rpm: f64,
 }
 
-impl Dynamics for SyncOnInfiniteBus {
+/// A unit seen from its terminal: given the grid speed ν_g it computes its own dynamics and the
+/// power it delivers. Grids wrap it: the infinite bus with ν_g(t) from the profile, the
+/// aggregated island with ν_g as a grid state.
+pub trait BusUnit {
+    fn dim(&self) -> usize;
+    fn initial_state(&self) -> Vec<f64>;
+    fn derivatives(&self, t: f64, x: &[f64], nu_g: f64, dx: &mut [f64]);
+    /// Clamps and discrete transitions after a completed step.
+    fn after_step(&mut self, _t: f64, _x: &mut [f64], _nu_g: f64) {}
+    /// Electrical power delivered to the grid, per unit of the unit's power base.
+    fn electrical_power_pu(&self, x: &[f64], nu_g: f64) -> f64;
+    /// Rotor speed, per unit of the unit's speed base.
+    fn speed_pu(&self, x: &[f64]) -> f64;
+    /// Names of the unit's internal trace signals, each carrying its unit.
+    fn channel_names(&self) -> Vec<&'static str>;
+    /// The internal signals, in `channel_names` order.
+    fn record(&self, x: &[f64], nu_g: f64, bases: Bases, extra: &mut [f64]);
+    /// Analytic natural frequency of the unit's electromechanical mode against a stiff bus, Hz.
+    fn natural_frequency_hz(&self) -> Option<f64> {
+        None
+    }
+}
+
+/// A unit on an infinite bus with imposed frequency (model-spec §8.5).
+pub struct InfiniteBus<U> {
+    pub unit: U,
+    pub grid: FrequencyProfile,
+    pub bases: Bases,
+}
+
+impl<U: BusUnit> Dynamics for InfiniteBus<U> {
     fn dim(&self) -> usize {
-        self.machine.dim()
+        self.unit.dim()
     }
 
     fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        self.machine.derivatives(x, self.grid.nu_g(t), dx);
+        self.unit.derivatives(t, x, self.grid.nu_g(t), dx);
+    }
+
+    fn after_step(&mut self, t: f64, x: &mut [f64]) {
+        let nu_g = self.grid.nu_g(t);
+        self.unit.after_step(t, x, nu_g);
     }
 }
 
-impl CaseModel for SyncOnInfiniteBus {
+impl<U: BusUnit> CaseModel for InfiniteBus<U> {
     fn initial_state(&self) -> Vec<f64> {
-        self.machine.initial_state()
+        self.unit.initial_state()
     }
 
     fn channel_names(&self) -> Vec<&'static str> {
-        let mut names = vec!["rotor_angle_deg", "mech_power_mw", "damping_power_mw", "kinetic_energy_mj"];
-        if self.machine.params().model == MachineModel::OneAxis {
-            names.push("eq_transient_pu");
-        }
-        names
+        self.unit.channel_names()
     }
 
     fn signals(&self, t: f64, x: &[f64], extra: &mut [f64]) -> Signals {
         let nu_g = self.grid.nu_g(t);
-        let pb = self.rated_mw;
-        extra[0] = x[synchronous::DELTA].to_degrees();
-        extra[1] = self.machine.mechanical_power(x) * pb;
-        extra[2] = self.machine.damping_power(x, nu_g) * pb;
-        extra[3] = rotor::kinetic_energy_pu_s(self.machine.params().tau_m_s, x[synchronous::NU]) * pb;
-        if self.machine.params().model == MachineModel::OneAxis {
-            extra[4] = x[synchronous::EQ];
-        }
+        self.unit.record(x, nu_g, self.bases, extra);
         Signals {
             frequency_hz: nu_g * self.grid.nominal_hz(),
-            power_mw: self.machine.electrical_power(x, nu_g) * pb,
-            speed_rpm: x[synchronous::NU] * self.rated_rpm,
+            power_mw: self.unit.electrical_power_pu(x, nu_g) * self.bases.power_mw,
+            speed_rpm: self.unit.speed_pu(x) * self.bases.speed_rpm,
         }
     }
 
     fn natural_frequency_hz(&self) -> Option<f64> {
-        Some(self.machine.natural_frequency_rad_s() / (2.0 * std::f64::consts::PI))
+        self.unit.natural_frequency_hz()
     }
 }
 
@@ -147,11 +170,10 @@ pub fn build_case(unit: &UnitFile, profile: &ProfileFile, step_s: f64) -> Result
                     ),
                 ));
             }
-            Box::new(SyncOnInfiniteBus {
-                machine,
+            Box::new(InfiniteBus {
+                unit: machine,
                 grid,
-                rated_mw: unit.rated_power_mw,
-                rated_rpm: unit.rated_speed_rpm,
+                bases: Bases { power_mw: unit.rated_power_mw, speed_rpm: unit.rated_speed_rpm },
             })
         }
         Technology::VariableSpeed => {

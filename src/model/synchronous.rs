@@ -183,6 +183,51 @@ impl SyncMachine {
     }
 }
 
+impl super::BusUnit for SyncMachine {
+    fn dim(&self) -> usize {
+        SyncMachine::dim(self)
+    }
+
+    fn initial_state(&self) -> Vec<f64> {
+        SyncMachine::initial_state(self)
+    }
+
+    fn derivatives(&self, _t: f64, x: &[f64], nu_g: f64, dx: &mut [f64]) {
+        SyncMachine::derivatives(self, x, nu_g, dx);
+    }
+
+    fn electrical_power_pu(&self, x: &[f64], nu_g: f64) -> f64 {
+        self.electrical_power(x, nu_g)
+    }
+
+    fn speed_pu(&self, x: &[f64]) -> f64 {
+        x[NU]
+    }
+
+    fn channel_names(&self) -> Vec<&'static str> {
+        let mut names = vec!["rotor_angle_deg", "mech_power_mw", "damping_power_mw", "kinetic_energy_mj"];
+        if self.p.model == MachineModel::OneAxis {
+            names.push("eq_transient_pu");
+        }
+        names
+    }
+
+    fn record(&self, x: &[f64], nu_g: f64, bases: super::Bases, extra: &mut [f64]) {
+        let pb = bases.power_mw;
+        extra[0] = x[DELTA].to_degrees();
+        extra[1] = self.mechanical_power(x) * pb;
+        extra[2] = self.damping_power(x, nu_g) * pb;
+        extra[3] = rotor::kinetic_energy_pu_s(self.p.tau_m_s, x[NU]) * pb;
+        if self.p.model == MachineModel::OneAxis {
+            extra[4] = x[EQ];
+        }
+    }
+
+    fn natural_frequency_hz(&self) -> Option<f64> {
+        Some(self.natural_frequency_rad_s() / (2.0 * std::f64::consts::PI))
+    }
+}
+
 /// How damping is given.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Damping {
