@@ -4,12 +4,16 @@
 //! integrates it, and scores the trace with the same `inertia-metrics` functions that score a
 //! measured trace. It never writes files; `report` does.
 
+use crate::config::profile::GridSection;
 use crate::config::unit::Technology;
 use crate::config::{ProfileFile, SuiteFile, UnitFile};
 use crate::error::{Error, Problem, Result};
 use crate::model::{build_case, CaseModel};
 use crate::solver::{integrate, StepGrid};
+use inertia_metrics::compare::{compare, ReferenceComparison};
+use inertia_metrics::numeric::finite;
 use inertia_metrics::window::{baseline, SpeedBands};
+use inertia_metrics::WindowKind;
 use inertia_metrics::{
     score_window, CaseScore, Scorecard, Thresholds, ToolInfo, Trace, UnitDeclaration, Verdict, Window,
 };
@@ -150,6 +154,31 @@ pub fn simulate_files(unit_path: &Path, profile_path: &Path, step_s: f64) -> Res
     Ok((unit, profile, trace))
 }
 
+/// Metrics that need the profile's event size: the unit's share of a load step.
+pub fn annotate_load_steps(score: &mut CaseScore, profile: &ProfileFile) {
+    if let GridSection::Island(g) = &profile.grid {
+        let step_mw = g.load_step_pu * g.rated_power_mw;
+        for w in score.windows.iter_mut().filter(|w| w.kind == WindowKind::LoadStep) {
+            w.share_of_step = w.mean_dp_mw.and_then(|m| finite(m / step_mw));
+        }
+    }
+}
+
+/// Every variable-speed case on a load step set against each fixed-speed case on the same
+/// profile (the paper's islanded experiment), in suite order.
+fn reference_comparisons(cases: &[CaseRun]) -> Vec<ReferenceComparison> {
+    let on_load_step = |c: &&CaseRun| c.score.windows.first().is_some_and(|w| w.kind == WindowKind::LoadStep);
+    let mut out = Vec::new();
+    for r in cases.iter().filter(on_load_step).filter(|c| c.declaration.fixed_speed) {
+        for c in cases.iter().filter(on_load_step).filter(|c| !c.declaration.fixed_speed) {
+            if c.score.profile == r.score.profile {
+                out.push(compare((&r.score, &r.trace), (&c.score, &c.trace)));
+            }
+        }
+    }
+    out
+}
+
 /// Loads, simulates and scores every case of a suite. Fails (exit 2) on the first bad file;
 /// verdicts that fail are results, not errors.
 pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
@@ -174,13 +203,12 @@ pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
             let mut model = build_case(&unit, &profile, suite.solver.step_s)
                 .map_err(|p| case_error(&unit_path, &profile_path, suite_path, p))?;
             let trace = simulate_model(model.as_mut(), &profile, suite.solver.step_s);
-            let score =
-                score_trace(&id, &trace, &decl, &profile.id, &profile.windows(), &suite.thresholds).map_err(|e| {
-                    Error::Scoring {
-                        context: format!("case `{id}` (profile `{}`)", profile_path.display()),
-                        message: e.to_string(),
-                    }
+            let mut score = score_trace(&id, &trace, &decl, &profile.id, &profile.windows(), &suite.thresholds)
+                .map_err(|e| Error::Scoring {
+                    context: format!("case `{id}` (profile `{}`)", profile_path.display()),
+                    message: e.to_string(),
                 })?;
+            annotate_load_steps(&mut score, &profile);
             cases.push(CaseRun {
                 score,
                 trace,
@@ -199,6 +227,7 @@ pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
         suite: suite.id.clone(),
         pass: cases.iter().all(|c| c.score.pass),
         cases: cases.iter().map(|c| c.score.clone()).collect(),
+        comparisons: reference_comparisons(&cases),
     };
     Ok(SuiteRun {
         id: suite.id,

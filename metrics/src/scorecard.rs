@@ -21,6 +21,10 @@ pub struct Scorecard {
     pub suite: String,
     pub pass: bool,
     pub cases: Vec<CaseScore>,
+    /// Cases set against a reference case on the same event (a variable-speed unit against the
+    /// synchronous machine, as the paper's islanded experiment does).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub comparisons: Vec<crate::compare::ReferenceComparison>,
 }
 
 /// One unit × profile.
@@ -57,6 +61,28 @@ pub struct WindowScore {
     pub energy_hydraulic_mj: Option<f64>,
     pub oscillation_hz: Option<f64>,
     pub damping_ratio: Option<f64>,
+    /// Load steps: slope of the frequency over the first 50 ms after the step.
+    #[serde(default)]
+    pub rocof_initial_hz_per_s: Option<f64>,
+    /// Load steps: (f(t_s + 0.5 s) − f_pre) / 0.5 s.
+    #[serde(default)]
+    pub rocof_500ms_hz_per_s: Option<f64>,
+    /// Load steps: (f(t_s + 1 s) − f_pre) / 1 s.
+    #[serde(default)]
+    pub rocof_1s_hz_per_s: Option<f64>,
+    /// Load increase: lowest frequency after the step, and when (trace time).
+    #[serde(default)]
+    pub nadir_hz: Option<f64>,
+    #[serde(default)]
+    pub nadir_time_s: Option<f64>,
+    /// Load loss: highest frequency after the step, and when (trace time).
+    #[serde(default)]
+    pub zenith_hz: Option<f64>,
+    #[serde(default)]
+    pub zenith_time_s: Option<f64>,
+    /// Load steps: the unit's mean ΔP over the window as a fraction of the load step.
+    #[serde(default)]
+    pub share_of_step: Option<f64>,
     /// Why a metric is null, in words.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
@@ -85,6 +111,14 @@ impl WindowScore {
             energy_hydraulic_mj: None,
             oscillation_hz: None,
             damping_ratio: None,
+            rocof_initial_hz_per_s: None,
+            rocof_500ms_hz_per_s: None,
+            rocof_1s_hz_per_s: None,
+            nadir_hz: None,
+            nadir_time_s: None,
+            zenith_hz: None,
+            zenith_time_s: None,
+            share_of_step: None,
             notes: Vec::new(),
         }
     }
@@ -109,12 +143,20 @@ impl WindowScore {
             "energy_hydraulic_mj" => self.energy_hydraulic_mj,
             "oscillation_hz" => self.oscillation_hz,
             "damping_ratio" => self.damping_ratio,
+            "rocof_initial_hz_per_s" => self.rocof_initial_hz_per_s,
+            "rocof_500ms_hz_per_s" => self.rocof_500ms_hz_per_s,
+            "rocof_1s_hz_per_s" => self.rocof_1s_hz_per_s,
+            "nadir_hz" => self.nadir_hz,
+            "nadir_time_s" => self.nadir_time_s,
+            "zenith_hz" => self.zenith_hz,
+            "zenith_time_s" => self.zenith_time_s,
+            "share_of_step" => self.share_of_step,
             _ => return None,
         })
     }
 
     /// Names of all metrics, in `scores.json` order.
-    pub const METRICS: [&'static str; 17] = [
+    pub const METRICS: [&'static str; 25] = [
         "rocof_hz_per_s",
         "mean_dp_mw",
         "predicted_dp_mw",
@@ -132,6 +174,14 @@ impl WindowScore {
         "energy_hydraulic_mj",
         "oscillation_hz",
         "damping_ratio",
+        "rocof_initial_hz_per_s",
+        "rocof_500ms_hz_per_s",
+        "rocof_1s_hz_per_s",
+        "nadir_hz",
+        "nadir_time_s",
+        "zenith_hz",
+        "zenith_time_s",
+        "share_of_step",
     ];
 }
 

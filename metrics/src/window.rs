@@ -93,6 +93,7 @@ pub struct Baseline {
     pub power_mw: f64,
     pub speed_rpm: Option<f64>,
     pub mech_power_mw: Option<f64>,
+    pub frequency_hz: f64,
 }
 
 /// Why a trace cannot be scored over its windows.
@@ -135,16 +136,25 @@ pub fn baseline(trace: &Trace, windows: &[Window]) -> Result<Baseline, BaselineE
     }
     let a = first - PRE_EVENT_S;
     let t = trace.time_s();
-    let samples = sample_range(t, a, first, true).len();
-    if a < t0 - 1e-9 || samples < 2 {
-        return Err(BaselineError::TooFewPreEventSamples { needed_from_s: a, trace_start_s: t0, samples });
+    // The pre-event interval ends at the last sample *before* the event: a sample taken at the
+    // event's time already shows its jump (a load step's algebraic power change).
+    let before = sample_range(t, a, first, false);
+    if a < t0 - 1e-9 || before.len() < 2 {
+        return Err(BaselineError::TooFewPreEventSamples {
+            needed_from_s: a,
+            trace_start_s: t0,
+            samples: before.len(),
+        });
     }
+    let b = t[before.end - 1];
+    let mean = |y: &[f64]| mean_over(t, y, a, b);
     Ok(Baseline {
         start_s: a,
-        end_s: first,
-        power_mw: mean_over(t, trace.power_mw(), a, first),
-        speed_rpm: trace.speed_rpm().map(|s| mean_over(t, s, a, first)),
-        mech_power_mw: trace.channel("mech_power_mw").map(|p| mean_over(t, p, a, first)),
+        end_s: b,
+        power_mw: mean(trace.power_mw()),
+        speed_rpm: trace.speed_rpm().map(mean),
+        mech_power_mw: trace.channel("mech_power_mw").map(mean),
+        frequency_hz: mean(trace.frequency_hz()),
     })
 }
 
@@ -156,7 +166,13 @@ pub fn score_window(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &
     let mut s = WindowScore::empty(w);
 
     let fit = fit_line(t, trace.frequency_hz(), w.start_s, w.end_s);
-    let rocof = fit.map(|f| f.slope);
+    // A ramp's RoCoF is the regression slope. After a load step the frequency curves; the secant
+    // from the pre-event frequency is the mean of df/dt over the window, against which an ideal
+    // inertial response (ΔP ∝ −df/dt) has exactly its τ.
+    let rocof = match w.kind {
+        WindowKind::Ramp => fit.map(|f| f.slope),
+        WindowKind::LoadStep => Some((interpolate(t, trace.frequency_hz(), w.end_s) - base.frequency_hz) / len),
+    };
     s.rocof_hz_per_s = rocof.and_then(finite);
 
     let mean_dp = mean_over(t, p, w.start_s, w.end_s) - base.power_mw;
@@ -169,7 +185,11 @@ pub fn score_window(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &
     if let (Some(r), Some(fit)) = (meaningful_rocof, fit) {
         let predicted = -linearised_dp(unit.declared_tau_s, r, f0, pb);
         s.predicted_dp_mw = finite(predicted);
-        s.predicted_dp_eq7_mw = finite(eq7_fraction(unit.declared_tau_s, len, fit.at(w.start_s), fit.at(w.end_s)) * pb);
+        let (f_start, f_end) = match w.kind {
+            WindowKind::Ramp => (fit.at(w.start_s), fit.at(w.end_s)),
+            WindowKind::LoadStep => (base.frequency_hz, base.frequency_hz + r * len),
+        };
+        s.predicted_dp_eq7_mw = finite(eq7_fraction(unit.declared_tau_s, len, f_start, f_end) * pb);
         s.dp_ratio = finite(mean_dp / predicted);
         s.tau_eff_s = finite((mean_dp / pb) / (-r / f0));
 
@@ -216,7 +236,46 @@ pub fn score_window(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &
             s.damping_ratio = finite(mode.damping_ratio);
         }
     }
+    if w.kind == WindowKind::LoadStep {
+        load_step_metrics(trace, base, w, &mut s);
+    }
     s
+}
+
+/// Initial and mean RoCoF after a load step, and the frequency extreme (model-spec V5's
+/// definitions: initial = slope over [t_s + 1 ms, t_s + 50 ms]; mean 0–T = (f(t_s + T) − f_pre)/T).
+fn load_step_metrics(trace: &Trace, base: &Baseline, w: &Window, s: &mut WindowScore) {
+    let t = trace.time_s();
+    let f = trace.frequency_hz();
+    let (t0, t_end) = (w.start_s, trace.span_s().1);
+    match fit_line(t, f, t0 + 1e-3, t0 + 0.05) {
+        Some(fit) if sample_range(t, t0 + 1e-3, t0 + 0.05, true).len() >= 3 => {
+            s.rocof_initial_hz_per_s = finite(fit.slope);
+        }
+        _ => s.notes.push("rocof_initial_hz_per_s: fewer than 3 samples in the 50 ms after the step".into()),
+    }
+    for (span, slot) in [(0.5, &mut s.rocof_500ms_hz_per_s), (1.0, &mut s.rocof_1s_hz_per_s)] {
+        if t0 + span <= t_end + 1e-9 {
+            *slot = finite((interpolate(t, f, t0 + span) - base.frequency_hz) / span);
+        }
+    }
+    let falling = s.rocof_hz_per_s.is_some_and(|r| r < 0.0);
+    let mut pick: Option<usize> = None;
+    for i in sample_range(t, t0, t_end, true) {
+        let better = pick.is_none_or(|b| if falling { f[i] < f[b] } else { f[i] > f[b] });
+        if better {
+            pick = Some(i);
+        }
+    }
+    if let Some(i) = pick {
+        if falling {
+            s.nadir_hz = finite(f[i]);
+            s.nadir_time_s = finite(t[i]);
+        } else {
+            s.zenith_hz = finite(f[i]);
+            s.zenith_time_s = finite(t[i]);
+        }
+    }
 }
 
 /// A time difference rounded to the nanosecond, so `1.128 − 1.0` reports as `0.128`.
@@ -322,7 +381,7 @@ mod tests {
         let s = score_window(&tr, &u, &b, &w);
         assert!((s.rocof_hz_per_s.unwrap() + 2.0).abs() < 1e-9);
         assert!((s.predicted_dp_mw.unwrap() - 128.0).abs() < 1e-9);
-        // The step at the window's start costs one trapezoid half-sample: 0.5 ms of 1 s.
+        // The step just after the window's start costs one trapezoid half-sample: 0.5 ms of 1 s.
         assert!((s.tau_eff_s.unwrap() - 8.0).abs() < 8.0 * 1e-3, "{s:?}");
         assert!((s.response_time_s.unwrap() - 0.001).abs() < 1e-9);
         // X-Val: model-spec V3 (ν_min 349.5 rpm ⇒ 103 % steady, 63 % transient).

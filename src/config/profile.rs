@@ -27,6 +27,9 @@ pub struct ProfileFile {
 pub enum GridSection {
     /// An infinite bus whose frequency is imposed.
     Infinite(InfiniteGrid),
+    /// An islanded grid: one equivalent synchronous generator with a droop governor, and a
+    /// load step (model-spec §9).
+    Island(IslandGrid),
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -36,6 +39,83 @@ pub struct InfiniteGrid {
     /// last point.
     pub deviation_hz: Vec<[f64; 2]>,
 }
+
+/// How the island is modelled (model-spec §9.2, §9.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum IslandLevel {
+    /// Aggregated for converter-interfaced units, network for fixed-speed machines.
+    #[default]
+    Auto,
+    /// Level A: one bus, one frequency (converter-interfaced units).
+    Aggregated,
+    /// Level B: a load bus solved by Newton at every evaluation (fixed-speed machines).
+    Network,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IslandGrid {
+    /// Rating S_g of the equivalent generator, MW (its power base).
+    pub rated_power_mw: f64,
+    /// Mechanical time constant of the equivalent generator on S_g, s.
+    pub tau_m_s: f64,
+    /// Permanent droop R of the equivalent governor, pu/pu.
+    pub droop: f64,
+    /// Load step, pu of `rated_power_mw`; negative is a load loss.
+    pub load_step_pu: f64,
+    pub load_step_at_s: f64,
+    /// Pre-event output of the equivalent generator, pu of S_g (model-spec §9.1: 0.7).
+    #[serde(default = "IslandGrid::default_loading")]
+    pub initial_loading_pu: f64,
+    /// Frequency dependence of the load D_L, pu power per pu frequency (0 for verification).
+    #[serde(default)]
+    pub load_damping: f64,
+    /// Valve position limits of the equivalent governor, pu of S_g; none when absent.
+    pub valve_limits_pu: Option<[f64; 2]>,
+    /// Transient reactance of the equivalent generator (x'_d + step-up) on S_g, for the network level.
+    #[serde(default = "IslandGrid::default_reactance")]
+    pub reactance_pu: f64,
+    #[serde(default)]
+    pub level: IslandLevel,
+    #[serde(default)]
+    pub governor: Tgov1Section,
+}
+
+impl IslandGrid {
+    fn default_loading() -> f64 {
+        0.7
+    }
+
+    fn default_reactance() -> f64 {
+        0.35
+    }
+
+    /// Largest output the equivalent generator can reach, pu of S_g.
+    pub fn capacity_pu(&self) -> f64 {
+        self.valve_limits_pu.map_or(1.0, |v| v[1])
+    }
+}
+
+/// TGOV1-structure governor–turbine of the equivalent generator (model-spec §9.1).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Tgov1Section {
+    pub t1_s: f64,
+    pub t2_s: f64,
+    pub t3_s: f64,
+    /// Turbine damping D_t, pu power per pu speed.
+    pub turbine_damping_pu: f64,
+}
+
+impl Default for Tgov1Section {
+    fn default() -> Self {
+        Self { t1_s: 0.5, t2_s: 2.1, t3_s: 7.0, turbine_damping_pu: 0.0 }
+    }
+}
+
+/// Length of the scoring window after a load step (metrics.md: the first second).
+pub const LOAD_STEP_WINDOW_S: f64 = 1.0;
 
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -55,6 +135,7 @@ impl ProfileFile {
     pub fn breakpoints(&self) -> Vec<f64> {
         let mut out: Vec<f64> = match &self.grid {
             GridSection::Infinite(g) => g.deviation_hz.iter().map(|p| p[0]).collect(),
+            GridSection::Island(g) => vec![g.load_step_at_s],
         };
         out.extend(self.windows().iter().flat_map(|w| [w.start_s, w.end_s]));
         out.retain(|&t| t > 0.0 && t < self.duration_s);
@@ -66,11 +147,17 @@ impl ProfileFile {
         if let Some(ws) = &self.window {
             let kind = match self.grid {
                 GridSection::Infinite(_) => WindowKind::Ramp,
+                GridSection::Island(_) => WindowKind::LoadStep,
             };
             return ws.iter().map(|w| Window { kind, start_s: w.start_s, end_s: w.end_s }).collect();
         }
         match &self.grid {
             GridSection::Infinite(g) => windows_from_deviation(&g.deviation_hz),
+            GridSection::Island(g) => vec![Window {
+                kind: WindowKind::LoadStep,
+                start_s: g.load_step_at_s,
+                end_s: g.load_step_at_s + LOAD_STEP_WINDOW_S,
+            }],
         }
     }
 
@@ -85,44 +172,8 @@ impl ProfileFile {
             c.positive("nominal_frequency_hz", f);
         }
         match &self.grid {
-            GridSection::Infinite(g) => {
-                let pts = &g.deviation_hz;
-                if pts.len() < 2 {
-                    c.push("grid.deviation_hz", format!("needs at least two [t_s, Δf_Hz] points, got {}", pts.len()));
-                }
-                if let Some(first) = pts.first() {
-                    if first[0] != 0.0 {
-                        c.push("grid.deviation_hz", format!("must start at t = 0 s, starts at {} s", first[0]));
-                    }
-                    if first[1] != 0.0 {
-                        c.push(
-                            "grid.deviation_hz",
-                            format!("must start at Δf = 0 (the steady state), starts at {} Hz", first[1]),
-                        );
-                    }
-                }
-                for (i, p) in pts.iter().enumerate() {
-                    if !(p[0].is_finite() && p[1].is_finite()) {
-                        c.push(format!("grid.deviation_hz[{i}]"), format!("must be finite, got {p:?}"));
-                    }
-                }
-                for (i, w) in pts.windows(2).enumerate() {
-                    if w[1][0] <= w[0][0] {
-                        c.push(
-                            format!("grid.deviation_hz[{}]", i + 1),
-                            format!("times must increase: {} s follows {} s", w[1][0], w[0][0]),
-                        );
-                    }
-                }
-                if let Some(last) = pts.last() {
-                    if last[0] > self.duration_s {
-                        c.push(
-                            "grid.deviation_hz",
-                            format!("last point at {} s is after duration_s {}", last[0], self.duration_s),
-                        );
-                    }
-                }
-            }
+            GridSection::Infinite(g) => infinite_problems(g, self.duration_s, &mut c),
+            GridSection::Island(g) => island_problems(g, self.duration_s, &mut c),
         }
         if let Some(ws) = &self.window {
             for (i, w) in ws.iter().enumerate() {
@@ -152,5 +203,100 @@ impl ProfileFile {
             }
         }
         c.problems
+    }
+}
+
+fn island_problems(g: &IslandGrid, duration_s: f64, c: &mut Checker) {
+    c.positive("grid.rated_power_mw", g.rated_power_mw);
+    c.positive("grid.tau_m_s", g.tau_m_s);
+    if !(g.droop.is_finite() && g.droop > 0.0) {
+        c.push(
+            "grid.droop",
+            format!("must be greater than 0 (a zero droop has no steady state after a load step), got {}", g.droop),
+        );
+    }
+    c.finite("grid.load_step_pu", g.load_step_pu);
+    if g.load_step_pu == 0.0 {
+        c.push("grid.load_step_pu", "a load step of 0 is no event");
+    }
+    c.non_negative("grid.load_damping", g.load_damping);
+    c.positive("grid.reactance_pu", g.reactance_pu);
+    let l = g.initial_loading_pu;
+    if !(l.is_finite() && l > 0.0 && l <= 1.0) {
+        c.push("grid.initial_loading_pu", format!("must be in (0, 1] of the grid's rating, got {l}"));
+    }
+    if let Some(v) = g.valve_limits_pu {
+        if c.range("grid.valve_limits_pu", v) && !(v[0]..=v[1]).contains(&l) {
+            c.push("grid.valve_limits_pu", format!("{v:?} must contain the initial loading {l}"));
+        }
+    }
+    let after = l + g.load_step_pu;
+    if after > g.capacity_pu() {
+        c.push(
+            "grid.load_step_pu",
+            format!(
+                "after the step the load needs {:.0} MW of generation, more than the grid's capacity of {:.0} MW",
+                after * g.rated_power_mw,
+                g.capacity_pu() * g.rated_power_mw
+            ),
+        );
+    } else if after < 0.0 {
+        c.push(
+            "grid.load_step_pu",
+            format!("a load loss of {} pu is larger than the grid's load of {l} pu", -g.load_step_pu),
+        );
+    }
+    let gov = g.governor;
+    c.positive("grid.governor.t1_s", gov.t1_s);
+    c.non_negative("grid.governor.t2_s", gov.t2_s);
+    c.positive("grid.governor.t3_s", gov.t3_s);
+    c.non_negative("grid.governor.turbine_damping_pu", gov.turbine_damping_pu);
+    if gov.t2_s > gov.t3_s {
+        c.push(
+            "grid.governor.t2_s",
+            format!("{} s must not exceed t3_s {} s (T2/T3 is the fast fraction)", gov.t2_s, gov.t3_s),
+        );
+    }
+    if g.load_step_at_s + LOAD_STEP_WINDOW_S > duration_s {
+        c.push(
+            "grid.load_step_at_s",
+            format!(
+                "the {LOAD_STEP_WINDOW_S} s scoring window after the step at {} s ends after duration_s {duration_s}",
+                g.load_step_at_s
+            ),
+        );
+    }
+}
+
+fn infinite_problems(g: &InfiniteGrid, duration_s: f64, c: &mut Checker) {
+    let pts = &g.deviation_hz;
+    if pts.len() < 2 {
+        c.push("grid.deviation_hz", format!("needs at least two [t_s, Δf_Hz] points, got {}", pts.len()));
+    }
+    if let Some(first) = pts.first() {
+        if first[0] != 0.0 {
+            c.push("grid.deviation_hz", format!("must start at t = 0 s, starts at {} s", first[0]));
+        }
+        if first[1] != 0.0 {
+            c.push("grid.deviation_hz", format!("must start at Δf = 0 (the steady state), starts at {} Hz", first[1]));
+        }
+    }
+    for (i, p) in pts.iter().enumerate() {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            c.push(format!("grid.deviation_hz[{i}]"), format!("must be finite, got {p:?}"));
+        }
+    }
+    for (i, w) in pts.windows(2).enumerate() {
+        if w[1][0] <= w[0][0] {
+            c.push(
+                format!("grid.deviation_hz[{}]", i + 1),
+                format!("times must increase: {} s follows {} s", w[1][0], w[0][0]),
+            );
+        }
+    }
+    if let Some(last) = pts.last() {
+        if last[0] > duration_s {
+            c.push("grid.deviation_hz", format!("last point at {} s is after duration_s {}", last[0], duration_s));
+        }
     }
 }

@@ -9,12 +9,13 @@ pub mod grid;
 pub mod rotor;
 pub mod synchronous;
 
-use crate::config::profile::GridSection;
-use crate::config::unit::Technology;
+use crate::config::profile::{GridSection, IslandGrid, IslandLevel};
+use crate::config::unit::{MachineModel, Technology};
 use crate::config::{ProfileFile, UnitFile};
 use crate::error::Problem;
 use crate::solver::Dynamics;
 use grid::infinite::FrequencyProfile;
+use grid::island::{IslandParams, NetworkIsland};
 use synchronous::{Damping, SyncMachine, SyncParams};
 
 /// The four trace signals every model provides, in SI units.
@@ -118,8 +119,115 @@ impl<U: BusUnit> CaseModel for InfiniteBus<U> {
 /// Largest |dx/dt| accepted at the initial state (model-spec §10).
 pub const MAX_INITIAL_DERIVATIVE: f64 = 1e-9;
 
+/// The fixed-speed machine of a unit file, with the step-size check of its mode.
+fn sync_machine(unit: &UnitFile, step_s: f64, problems: &mut Vec<Problem>) -> SyncMachine {
+    let section = unit.machine();
+    let params = SyncParams::from_section(
+        &section,
+        unit.rated_power_mw,
+        unit.nominal_frequency_hz,
+        unit.tau_m_s,
+        unit.initial_power_mw,
+    );
+    let damping = match (section.damping_ratio, section.damping_pu) {
+        (_, Some(d)) => Damping::Coefficient(d),
+        (Some(z), None) => Damping::Ratio(z),
+        (None, None) => Damping::Ratio(crate::config::unit::MachineSection::DEFAULT_DAMPING_RATIO),
+    };
+    let machine = SyncMachine::new(params, damping);
+    let omega_n = machine.natural_frequency_rad_s();
+    if !omega_n.is_finite() || omega_n <= 0.0 {
+        problems.push(Problem::new(
+            "unit.initial_power_mw",
+            format!("no stable operating point at {} MW with this machine data", unit.initial_power_mw),
+        ));
+    } else if omega_n * step_s > 0.2 {
+        problems.push(Problem::new(
+            "suite.solver.step_s",
+            format!(
+                "step {step_s} s is too long for the {:.2} Hz electromechanical mode of unit `{}` (needs ≤ {:.4} s)",
+                omega_n / (2.0 * std::f64::consts::PI),
+                unit.id,
+                0.2 / omega_n
+            ),
+        ));
+    }
+    machine
+}
+
+fn bases(unit: &UnitFile) -> Bases {
+    Bases { power_mw: unit.rated_power_mw, speed_rpm: unit.rated_speed_rpm }
+}
+
+/// A unit on an islanded grid: the network level for a fixed-speed machine, the aggregated level
+/// for a converter-interfaced unit. `None` when the combination cannot be built (the reasons are
+/// in `problems`).
+fn island_case(
+    unit: &UnitFile,
+    g: &IslandGrid,
+    step_s: f64,
+    problems: &mut Vec<Problem>,
+) -> Option<Box<dyn CaseModel>> {
+    if g.rated_power_mw <= unit.rated_power_mw {
+        problems.push(Problem::new(
+            "profile.grid.rated_power_mw",
+            format!(
+                "the grid ({} MW) must be larger than the unit `{}` ({} MW) it is scored on",
+                g.rated_power_mw, unit.id, unit.rated_power_mw
+            ),
+        ));
+        return None;
+    }
+    let params = IslandParams::new(g, unit.rated_power_mw, unit.nominal_frequency_hz);
+    match (unit.technology, g.level) {
+        (Technology::FixedSpeed, IslandLevel::Auto | IslandLevel::Network) => {
+            let machine = sync_machine(unit, step_s, problems);
+            if machine.params().model != MachineModel::Classical {
+                problems.push(Problem::new(
+                    "unit.machine.model",
+                    "on the islanded network only the classical machine model is available",
+                ));
+                return None;
+            }
+            let q0 = unit.machine().initial_reactive_mvar / unit.rated_power_mw;
+            let net = NetworkIsland::new(machine, params, bases(unit), unit.initial_power_mw / unit.rated_power_mw, q0);
+            if !net.post_step_solvable() {
+                problems.push(Problem::new(
+                    "profile.grid.load_step_pu",
+                    format!(
+                        "the network cannot carry the load after a step of {} pu: the bus voltage collapses",
+                        g.load_step_pu
+                    ),
+                ));
+            }
+            let f_n = net.inter_machine_frequency_hz();
+            if 2.0 * std::f64::consts::PI * f_n * step_s > 0.2 {
+                problems.push(Problem::new(
+                    "suite.solver.step_s",
+                    format!("step {step_s} s is too long for the {f_n:.2} Hz inter-machine mode"),
+                ));
+            }
+            Some(Box::new(net))
+        }
+        (Technology::FixedSpeed, IslandLevel::Aggregated) => {
+            problems.push(Problem::new(
+                "profile.grid.level",
+                "a fixed-speed machine's power follows its angle against the grid: use level = \"network\" (or \"auto\")",
+            ));
+            None
+        }
+        (Technology::VariableSpeed, _) => {
+            problems.push(Problem::new(
+                "unit.technology",
+                "the variable-speed (DFIM) model is not part of this version; only fixed-speed units can be simulated",
+            ));
+            None
+        }
+    }
+}
+
 /// Assembles a unit and a profile into a model. Problems are keyed by the file they concern:
-/// `unit.<key>` or `profile.<key>`.
+/// `unit.<key>`, `profile.<key>` or `suite.<key>`.
 pub fn build_case(unit: &UnitFile, profile: &ProfileFile, step_s: f64) -> Result<Box<dyn CaseModel>, Vec<Problem>> {
     let mut problems = Vec::new();
     let f0 = unit.nominal_frequency_hz;
@@ -131,52 +239,26 @@ pub fn build_case(unit: &UnitFile, profile: &ProfileFile, step_s: f64) -> Result
             ));
         }
     }
-    let GridSection::Infinite(g) = &profile.grid;
-    let grid = FrequencyProfile::new(&g.deviation_hz, f0);
-    if grid.max_abs_deviation_hz() >= 0.5 * f0 {
-        problems.push(Problem::new(
-            "profile.grid.deviation_hz",
-            format!(
-                "a deviation of {} Hz is half the unit's {f0} Hz nominal frequency or more",
-                grid.max_abs_deviation_hz()
-            ),
-        ));
-    }
-    let model: Box<dyn CaseModel> = match unit.technology {
-        Technology::FixedSpeed => {
-            let section = unit.machine();
-            let params =
-                SyncParams::from_section(&section, unit.rated_power_mw, f0, unit.tau_m_s, unit.initial_power_mw);
-            let damping = match (section.damping_ratio, section.damping_pu) {
-                (_, Some(d)) => Damping::Coefficient(d),
-                (Some(z), None) => Damping::Ratio(z),
-                (None, None) => Damping::Ratio(crate::config::unit::MachineSection::DEFAULT_DAMPING_RATIO),
-            };
-            let machine = SyncMachine::new(params, damping);
-            let omega_n = machine.natural_frequency_rad_s();
-            if !omega_n.is_finite() || omega_n <= 0.0 {
+    let model: Box<dyn CaseModel> = match (&profile.grid, unit.technology) {
+        (GridSection::Infinite(g), Technology::FixedSpeed) => {
+            let grid = FrequencyProfile::new(&g.deviation_hz, f0);
+            if grid.max_abs_deviation_hz() >= 0.5 * f0 {
                 problems.push(Problem::new(
-                    "unit.initial_power_mw",
-                    format!("no stable operating point at {} MW with this machine data", unit.initial_power_mw),
-                ));
-            } else if omega_n * step_s > 0.2 {
-                problems.push(Problem::new(
-                    "suite.solver.step_s",
+                    "profile.grid.deviation_hz",
                     format!(
-                        "step {step_s} s is too long for the {:.2} Hz electromechanical mode of unit `{}` (needs ≤ {:.4} s)",
-                        omega_n / (2.0 * std::f64::consts::PI),
-                        unit.id,
-                        0.2 / omega_n
+                        "a deviation of {} Hz is half the unit's {f0} Hz nominal frequency or more",
+                        grid.max_abs_deviation_hz()
                     ),
                 ));
             }
-            Box::new(InfiniteBus {
-                unit: machine,
-                grid,
-                bases: Bases { power_mw: unit.rated_power_mw, speed_rpm: unit.rated_speed_rpm },
-            })
+            let machine = sync_machine(unit, step_s, &mut problems);
+            Box::new(InfiniteBus { unit: machine, grid, bases: bases(unit) })
         }
-        Technology::VariableSpeed => {
+        (GridSection::Island(g), _) => match island_case(unit, g, step_s, &mut problems) {
+            Some(m) => m,
+            None => return Err(problems),
+        },
+        (GridSection::Infinite(_), Technology::VariableSpeed) => {
             problems.push(Problem::new(
                 "unit.technology",
                 "the variable-speed (DFIM) model is not part of this version; only fixed-speed units can be simulated",

@@ -78,7 +78,12 @@ fn run_bundled_suite_passes_and_is_byte_identical_twice() {
     for out in [&a, &b] {
         let r = run(&["run", suite.to_str().unwrap(), "--out", out.to_str().unwrap()]);
         assert_eq!(r.code, 0, "{}{}", r.stdout, r.stderr);
-        assert!(r.stdout.contains("3 of 3 cases pass"), "{}", r.stdout);
+        let n = serde_json::from_slice::<inertia_metrics::Scorecard>(&std::fs::read(out.join("scores.json")).unwrap())
+            .unwrap()
+            .cases
+            .len();
+        assert!(n >= 5, "the bundled suite runs the paper's infinite-grid and island experiments");
+        assert!(r.stdout.contains(&format!("{n} of {n} cases pass")), "{}", r.stdout);
     }
     let (ja, jb) = (std::fs::read(a.join("scores.json")).unwrap(), std::fs::read(b.join("scores.json")).unwrap());
     assert_eq!(ja, jb, "same inputs must give byte-identical scores.json");

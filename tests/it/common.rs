@@ -69,7 +69,9 @@ pub fn run_case(unit_toml: &str, profile_toml: &str, step_s: f64) -> (CaseScore,
     let mut m = model::build_case(&unit, &prof, step_s).unwrap();
     let trace = runner::simulate_model(m.as_mut(), &prof, step_s);
     let decl = runner::declaration(&unit, None);
-    let score = runner::score_trace("case", &trace, &decl, &prof.id, &prof.windows(), &Thresholds::default()).unwrap();
+    let mut score =
+        runner::score_trace("case", &trace, &decl, &prof.id, &prof.windows(), &Thresholds::default()).unwrap();
+    runner::annotate_load_steps(&mut score, &prof);
     (score, trace)
 }
 

@@ -5,3 +5,4 @@ mod cli;
 mod common;
 mod fixed_speed;
 mod invariants;
+mod island;

@@ -1,0 +1,100 @@
+//! The islanded 4.4 GW grid with ±20 % load steps (model-spec §9, V5): the fixed-speed machine on
+//! the network level, the load-step metrics, and bad grid data.
+
+use crate::common::*;
+use inertia_score::config::{ProfileFile, UnitFile};
+
+fn island(step: &str) -> String {
+    std::fs::read_to_string(bundled(&format!("profiles/island-load-{step}.toml"))).unwrap()
+}
+
+#[test]
+fn v5_level_b_fixed_speed_machine_matches_the_reference() {
+    let (c, trace) = run_case(&fixed_speed_unit(&[]), &island("plus20"), 1e-3);
+    let w = first_window(&c);
+    // X-Val: model-spec V5 Level B [REF]: ΔP(0+) = 64 MW (impedance share), first peak 77.6 MW,
+    // 1-s mean 67.8 MW, COI RoCoF 1-s mean −1.08 Hz/s.
+    let t = trace.time_s();
+    let k = t.iter().position(|&x| x == 1.0).unwrap();
+    let jump = trace.power_mw()[k] - trace.power_mw()[k - 1];
+    assert!(rel(jump, 64.0) < 0.015, "ΔP(0+) = {jump}");
+    assert!(rel(w.peak_dp_mw.unwrap(), 77.6) < 0.005, "{:?}", w.peak_dp_mw);
+    assert!(rel(w.mean_dp_mw.unwrap(), 67.8) < 0.005, "{:?}", w.mean_dp_mw);
+    assert!(rel(w.rocof_1s_hz_per_s.unwrap(), -1.08) < 0.005, "{:?}", w.rocof_1s_hz_per_s);
+    // Initial COI RoCoF: −ΔP/(Σ τ·S)·f₀ = −880/(7.9·400 + 7.9·4400)·50.
+    let initial = -880.0 / (7.9 * 400.0 + 7.9 * 4400.0) * 50.0;
+    assert!(rel(w.rocof_initial_hz_per_s.unwrap(), initial) < 0.01, "{:?} vs {initial}", w.rocof_initial_hz_per_s);
+    // Tending to the inertia share 880·τ_m/(Σ τ·S) = 73.3 MW: the centre of the first swing is the
+    // machine's τ_m against the COI RoCoF over that swing, which the governor is already easing.
+    let share = 880.0 * 7.9 / (7.9 + 7.9 * 11.0);
+    let period = 1.0 / w.oscillation_hz.unwrap();
+    let centre = inertia_metrics::numeric::mean_over(t, trace.power_mw(), 1.0, 1.0 + period) - 280.0;
+    let f = |x: f64| inertia_metrics::numeric::interpolate(t, trace.frequency_hz(), x);
+    let inertial = 7.9 * (f(1.0) - f(1.0 + period)) / period / 50.0 * 400.0;
+    assert!(rel(centre, inertial) < 0.015, "first-swing centre {centre} MW vs τ_m·RoCoF_COI {inertial} MW");
+    assert!(rel(centre, share) < 0.05 && centre < share, "{centre} MW tends to the share {share} MW from below");
+    assert!((w.share_of_step.unwrap() - w.mean_dp_mw.unwrap() / 880.0).abs() < 1e-12);
+    assert!(w.nadir_hz.unwrap() < 48.0 && w.nadir_time_s.unwrap() > 2.0 && w.zenith_hz.is_none());
+    // X-Val: model-spec V5: quasi-steady Δf = −R·ΔP_L/S_g·f₀ = −1.0 Hz.
+    assert!((trace.frequency_hz().last().unwrap() - 49.0).abs() < 0.02, "{:?}", trace.frequency_hz().last());
+}
+
+#[test]
+fn v5_level_b_swing_is_the_inter_machine_mode() {
+    let unit = UnitFile::load(&bundled("units/frades2-fixed-speed.toml")).unwrap();
+    let prof = ProfileFile::load(&bundled("profiles/island-load-plus20.toml")).unwrap();
+    let model = inertia_score::model::build_case(&unit, &prof, 1e-3).unwrap();
+    let f_n = model.natural_frequency_hz().unwrap();
+    // The small-signal mode of this network (K = ∂P/∂δ with the bus re-solved) is a little
+    // below model-spec §9.3's estimate of 1.66 Hz, which takes the machine-to-bus K_s = 2.5.
+    assert!(f_n > 1.5 && f_n < 1.66, "{f_n}");
+    for step in ["plus20", "minus20"] {
+        let (c, _) = run_case(&fixed_speed_unit(&[]), &island(step), 1e-3);
+        let w = first_window(&c);
+        let (f_d, zeta) = (w.oscillation_hz.unwrap(), w.damping_ratio.unwrap());
+        let measured_natural = f_d / (1.0 - zeta * zeta).sqrt();
+        assert!(rel(measured_natural, f_n) < 0.03, "{step}: measured {measured_natural} Hz vs analytic {f_n} Hz");
+        assert!(zeta > 0.1 && zeta < 0.3, "{step}: the swing damps, ζ = {zeta}");
+    }
+}
+
+#[test]
+fn plus_and_minus_steps_are_mirror_images_and_energy_balances() {
+    let (up, _) = run_case(&fixed_speed_unit(&[]), &island("plus20"), 1e-3);
+    let (down, _) = run_case(&fixed_speed_unit(&[]), &island("minus20"), 1e-3);
+    let (a, b) = (first_window(&up), first_window(&down));
+    assert!(a.mean_dp_mw.unwrap() > 0.0 && b.mean_dp_mw.unwrap() < 0.0, "inject on +20 %, absorb on −20 %");
+    assert!(rel(-b.mean_dp_mw.unwrap(), a.mean_dp_mw.unwrap()) < 0.02);
+    assert!(b.zenith_hz.unwrap() > 50.0 && b.nadir_hz.is_none());
+    for w in [a, b] {
+        let (d, r) = (w.energy_delivered_mj.unwrap(), w.energy_rotor_mj.unwrap());
+        assert!((d - r).abs() < 1e-4 * d.abs(), "P_m constant: the rotor pays all, {d} vs {r}");
+        assert!((w.dp_ratio.unwrap() - 1.0).abs() < 0.05, "the machine shows its τ_m against the COI RoCoF");
+    }
+}
+
+#[test]
+fn bad_island_data_is_exit_2_naming_the_key() {
+    use assert_cmd::Command;
+    let cases = [
+        ("load_step_pu = 0.20", "load_step_pu = 0.40", "load_step_pu", "capacity"),
+        ("droop = 0.10", "droop = 0.0", "droop", "zero droop"),
+        ("rated_power_mw = 4400.0", "rated_power_mw = 300.0", "rated_power_mw", "larger than the unit"),
+        ("t2_s = 2.1", "t2_s = 9.0", "t2_s", "fast fraction"),
+        ("level = \"auto\"", "level = \"aggregated\"", "level", "network"),
+    ];
+    for (from, to, key, reason) in cases {
+        let tmp = Files::new();
+        tmp.write("unit.toml", &fixed_speed_unit(&[]));
+        let text = island("plus20");
+        assert!(text.contains(from), "{from}");
+        tmp.write("p.toml", &text.replacen(from, to, 1));
+        let suite =
+            tmp.write("s.toml", "id = \"s\"\ntitle = \"t\"\n[[case]]\nunit = \"unit.toml\"\nprofiles = [\"p.toml\"]\n");
+        let out = Command::cargo_bin("inertia-score").unwrap().args(["run", suite.to_str().unwrap()]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{to}: {err}");
+        assert!(err.contains("p.toml") && err.contains(key) && err.contains(reason), "{to}: {err}");
+        assert!(!err.contains("panicked"));
+    }
+}
