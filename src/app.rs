@@ -39,6 +39,7 @@ pub fn execute(cmd: Command) -> Result<Outcome> {
         }
         Command::Simulate { unit, profile, out, step } => simulate_cmd(&unit, &profile, out.as_deref(), step),
         Command::Run { suite, out } => run_cmd(&suite, out),
+        Command::Score(args) => score_cmd(&args),
     }
 }
 
@@ -179,4 +180,154 @@ pub fn summary(run: &SuiteRun) -> String {
         if failed == 0 { String::new() } else { format!("; {failed} fail") }
     );
     s
+}
+
+/// A file stem made safe as a report path component.
+fn safe_id(path: &Path) -> String {
+    let stem = path.file_stem().map_or_else(|| "trace".into(), |s| s.to_string_lossy().into_owned());
+    let id: String =
+        stem.chars().map(|c| if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') { c } else { '_' }).collect();
+    let id = id.trim_start_matches('.').to_owned();
+    if id.is_empty() {
+        "trace".into()
+    } else {
+        id
+    }
+}
+
+fn import_options(a: &crate::cli::ScoreArgs) -> Result<crate::import::ImportOptions> {
+    use crate::import::{ColumnMap, ImportOptions, Units, ValueSide};
+    let separator = match a.separator.as_deref() {
+        None => None,
+        Some(",") => Some(b','),
+        Some(";") => Some(b';'),
+        Some("tab" | "\\t" | "\t") => Some(b'\t'),
+        Some(other) => return Err(Error::Usage(format!("--separator: `{other}` is not `,`, `;` or `tab`"))),
+    };
+    Ok(ImportOptions {
+        columns: a.columns.as_deref().map(ColumnMap::parse).transpose()?.unwrap_or_default(),
+        units: a.units.as_deref().map(Units::parse).transpose()?.unwrap_or_default(),
+        separator,
+        decimal_comma: a.decimal_comma,
+        values: if a.secondary { ValueSide::Secondary } else { ValueSide::Primary },
+    })
+}
+
+/// The scoring windows of `score`: the profile's, or the RoCoF events detected in the trace.
+fn score_windows(
+    a: &crate::cli::ScoreArgs,
+    trace: &inertia_metrics::Trace,
+    unit: &crate::config::UnitFile,
+    profile: Option<&crate::config::ProfileFile>,
+) -> Result<(Vec<inertia_metrics::Window>, Vec<inertia_metrics::DetectedEvent>, String)> {
+    use inertia_metrics::detect::{detect_events, DetectOptions};
+    if let Some(p) = profile {
+        return Ok((p.windows(), Vec::new(), format!("profile {}", p.id)));
+    }
+    let det = DetectOptions { nominal_frequency_hz: unit.nominal_frequency_hz, min_rocof_pu_per_s: a.min_rocof_pu };
+    let (w, ev) = detect_events(trace, &det);
+    if w.is_empty() {
+        return Err(Error::Scoring {
+            context: format!("`{}`", a.trace.display()),
+            message: format!(
+                "no RoCoF event of at least {} Hz/s ({} pu/s) in the frequency; give the test's --profile or a \
+                 lower --min-rocof-pu",
+                a.min_rocof_pu * unit.nominal_frequency_hz,
+                a.min_rocof_pu
+            ),
+        });
+    }
+    Ok((w, ev, "detected".to_owned()))
+}
+
+/// `score`: import a trace, check it, find or take its windows, score it like `run` does.
+fn score_cmd(a: &crate::cli::ScoreArgs) -> Result<Outcome> {
+    use crate::config::{ProfileFile, UnitFile};
+    use crate::import::{self, quality, Bases};
+    use inertia_metrics::{DataQuality, QualityStatus, Scorecard, Thresholds};
+
+    if !(a.min_rocof_pu.is_finite() && a.min_rocof_pu > 0.0) {
+        return Err(Error::Usage(format!("--min-rocof-pu: must be a positive number, got {}", a.min_rocof_pu)));
+    }
+    if let Some(tau) = a.required_tau {
+        if !(tau.is_finite() && tau > 0.0) {
+            return Err(Error::Usage(format!("--required-tau: must be a positive number of seconds, got {tau}")));
+        }
+    }
+    let opts = import_options(a)?;
+    let unit = UnitFile::load(&a.unit)?;
+    let decl = runner::declaration(&unit, a.required_tau);
+    let profile = a.profile.as_deref().map(ProfileFile::load).transpose()?;
+    if let (Some(p), Some(path)) = (&profile, &a.profile) {
+        if let Some(f) = p.nominal_frequency_hz.filter(|&f| f != unit.nominal_frequency_hz) {
+            return Err(Error::Usage(format!(
+                "`{}` is a {f} Hz profile, `{}` a {} Hz unit",
+                path.display(),
+                a.unit.display(),
+                unit.nominal_frequency_hz
+            )));
+        }
+    }
+    let bases = Bases {
+        nominal_frequency_hz: unit.nominal_frequency_hz,
+        rated_power_mw: unit.rated_power_mw,
+        rated_speed_rpm: unit.rated_speed_rpm,
+    };
+    let imported = import::import(&a.trace, &opts, &bases)?;
+    let trace = imported.trace;
+    let (windows, events, windows_from) = score_windows(a, &trace, &unit, profile.as_ref())?;
+    let mut checks = imported.checks;
+    checks.extend(quality::assess(&trace, &windows, &imported.locator));
+
+    let stem = safe_id(&a.trace);
+    let profile_id = profile.as_ref().map_or_else(|| stem.clone(), |p| p.id.clone());
+    let case_id = format!("{}/{}", unit.id, profile_id);
+    let thresholds = Thresholds::default();
+    let mut score = runner::score_trace(&case_id, &trace, &decl, &profile_id, &windows, &thresholds)
+        .map_err(|e| Error::Scoring { context: format!("`{}`", a.trace.display()), message: e.to_string() })?;
+    score.data_quality = Some(DataQuality {
+        source: a.trace.display().to_string(),
+        format: imported.format,
+        samples: trace.len(),
+        sample_rate_hz: quality::sample_rate_hz(trace.time_s()),
+        windows_from,
+        checks,
+        events,
+    });
+    let id = format!("score-{stem}");
+    let scorecard =
+        Scorecard { tool: runner::tool_info(), suite: id.clone(), pass: score.pass, cases: vec![score.clone()] };
+    let run = SuiteRun {
+        id: id.clone(),
+        title: format!("Measured trace {}", a.trace.display()),
+        suite_path: None,
+        step_s: None,
+        thresholds,
+        scorecard,
+        cases: vec![runner::CaseRun {
+            score,
+            trace,
+            declaration: decl,
+            unit_name: unit.name.clone(),
+            unit_path: a.unit.clone(),
+            profile_path: a.profile.clone(),
+            profile_source: profile.as_ref().map_or_else(
+                || "windows detected in the recorded frequency (sliding RoCoF and a piecewise-linear fit)".to_owned(),
+                |p| p.source.clone(),
+            ),
+            trace_path: Some(a.trace.clone()),
+            natural_frequency_hz: None,
+        }],
+    };
+    let out = a.out.clone().unwrap_or_else(|| Path::new("reports").join(&id));
+    let written = write_reports(&run, &out)?;
+    let mut s = summary(&run);
+    if let Some(q) = &run.scorecard.cases[0].data_quality {
+        for c in q.checks.iter().filter(|c| c.status == QualityStatus::Warn) {
+            let _ = writeln!(s, "data quality, {}: {}", c.check, c.detail);
+        }
+    }
+    let _ = writeln!(s, "reports: {}", written.display());
+    let status = if run.scorecard.pass { Status::Pass } else { Status::Fail };
+    Ok(Outcome::text(s, status))
 }

@@ -1,6 +1,6 @@
 //! Command-line definitions (clap derive). Parsing only; the commands live in `app`.
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
@@ -57,4 +57,48 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
+    /// Score a measured or externally simulated trace (CSV or COMTRADE .cfg + .dat).
+    Score(ScoreArgs),
+}
+
+/// Arguments of `score`.
+#[derive(Debug, Args)]
+pub struct ScoreArgs {
+    /// The trace: a CSV file, or a COMTRADE .cfg (its .dat beside it).
+    #[arg(long, value_name = "FILE")]
+    pub trace: PathBuf,
+    #[arg(long, value_name = "UNIT.toml")]
+    pub unit: PathBuf,
+    /// The test profile the trace records; its windows are scored. Without it, RoCoF events are
+    /// detected in the frequency and each ramp is scored as a window.
+    #[arg(long, value_name = "PROFILE.toml")]
+    pub profile: Option<PathBuf>,
+    /// Report folder (default: reports/score-<trace name>/).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Which columns (CSV headers, COMTRADE channel ids) hold the trace:
+    /// time=NAME,frequency=NAME,power=NAME,speed=NAME,mech_power=NAME
+    /// (defaults time_s, frequency_hz, power_mw, speed_rpm; speed=none for no speed).
+    #[arg(long, value_name = "MAP")]
+    pub columns: Option<String>,
+    /// Units of the columns: frequency=Hz|mHz|pu, power=W|kW|MW|GW|pu, speed=rpm|pu; per unit is
+    /// on the unit file's nominal frequency, rated power and rated speed (defaults: Hz, MW, rpm;
+    /// COMTRADE: the channel's unit field).
+    #[arg(long, value_name = "MAP")]
+    pub units: Option<String>,
+    /// CSV field separator: `,`, `;` or `tab` (default: detected from the header line).
+    #[arg(long, value_name = "SEP")]
+    pub separator: Option<String>,
+    /// CSV numbers use a decimal comma (`49,98`); the separator must then be `;` or a tab.
+    #[arg(long = "decimal-comma")]
+    pub decimal_comma: bool,
+    /// COMTRADE: score secondary values (default: primary).
+    #[arg(long)]
+    pub secondary: bool,
+    /// Event detection: smallest |RoCoF| of an event, pu of nominal frequency per second.
+    #[arg(long = "min-rocof-pu", value_name = "PU_PER_S", default_value_t = inertia_metrics::detect::DEFAULT_MIN_ROCOF_PU_PER_S)]
+    pub min_rocof_pu: f64,
+    /// τ the unit must show, s (default: its declaration, τ_m or K_d).
+    #[arg(long = "required-tau", value_name = "S")]
+    pub required_tau: Option<f64>,
 }

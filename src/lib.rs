@@ -9,6 +9,7 @@ pub mod app;
 pub mod cli;
 pub mod config;
 pub mod error;
+pub mod import;
 pub mod model;
 pub mod report;
 pub mod runner;

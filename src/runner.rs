@@ -99,6 +99,7 @@ pub fn score_trace(
         pass: verdicts.iter().all(|v| v.pass),
         windows: scores,
         verdicts,
+        data_quality: None,
     })
 }
 

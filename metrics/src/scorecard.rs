@@ -32,6 +32,57 @@ pub struct CaseScore {
     pub pass: bool,
     pub windows: Vec<WindowScore>,
     pub verdicts: Vec<Verdict>,
+    /// For a measured or imported trace (`score`): where it came from and what the data-quality
+    /// checks found. Absent for simulated cases.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub data_quality: Option<DataQuality>,
+}
+
+/// The data-quality record of an imported trace. Fatal findings never get here: they stop the
+/// command with exit 2 and a message naming the file and line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DataQuality {
+    /// The trace file as given on the command line.
+    pub source: String,
+    /// `csv`, `comtrade-1999-ascii`, `comtrade-2013-binary32`, …
+    pub format: String,
+    pub samples: usize,
+    /// Median sample rate, samples per second.
+    pub sample_rate_hz: Option<f64>,
+    /// `profile <id>` or `detected`.
+    pub windows_from: String,
+    pub checks: Vec<QualityCheck>,
+    /// The RoCoF events found in the frequency when no profile was given.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub events: Vec<DetectedEvent>,
+}
+
+/// One data-quality check and its outcome, in words.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct QualityCheck {
+    pub check: String,
+    pub status: QualityStatus,
+    pub detail: String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum QualityStatus {
+    Pass,
+    Warn,
+}
+
+/// A frequency ramp found by [`crate::detect::detect_events`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DetectedEvent {
+    pub start_s: f64,
+    pub end_s: f64,
+    /// Slope of the piecewise-linear fit over the ramp.
+    pub rocof_fit_hz_per_s: f64,
+    /// Largest sliding-window RoCoF (centred 250 ms / 500 ms least-squares windows) inside the
+    /// ramp, signed; `null` where the ramp is too short or too near the trace's ends.
+    pub rocof_250ms_hz_per_s: Option<f64>,
+    pub rocof_500ms_hz_per_s: Option<f64>,
 }
 
 /// Metrics of one scoring window.

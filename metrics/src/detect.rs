@@ -1,0 +1,400 @@
+//! RoCoF event detection on a measured frequency, for traces scored without a profile.
+//!
+//! Two steps, as grid codes measure RoCoF and as a profile would have placed the windows:
+//!
+//! 1. **Find** events with the sliding-window RoCoF: the least-squares slope of the frequency
+//!    over centred windows of 250 ms and 500 ms (grid-codes.md §10.1: "sliding-window mean,
+//!    default windows 250 ms, 500 ms, …"). A sample belongs to an event where the 500 ms RoCoF
+//!    reaches the threshold; the 250 ms RoCoF, sharper, gives rough ramp edges (where it crosses
+//!    half its peak).
+//! 2. **Locate** each ramp's start and end with a continuous piecewise-linear least-squares fit
+//!    of the frequency whose breakpoints are searched on the sample grid (coordinate descent,
+//!    coarse to fine). A threshold crossing lags the true start by threshold/RoCoF; the fit does
+//!    not, and lands on the kink within a few samples even with recorder noise.
+//!
+//! Every segment of the fit whose slope reaches the threshold is a [`Window`] of kind `Ramp`, so
+//! a down-then-up event gives two windows sharing their middle breakpoint, like the profile.
+
+use crate::numeric::solve_dense;
+use crate::scorecard::DetectedEvent;
+use crate::trace::Trace;
+use crate::window::{Window, WindowKind};
+
+/// The sliding RoCoF windows of grid practice, s.
+pub const ROCOF_WINDOWS_S: [f64; 2] = [0.25, 0.5];
+/// Default threshold: 0.002 pu/s of nominal frequency (0.1 Hz/s at 50 Hz, 0.12 Hz/s at 60 Hz),
+/// twenty times the 500 ms RoCoF noise of a 10 samples/s recorder with 5 mHz noise.
+pub const DEFAULT_MIN_ROCOF_PU_PER_S: f64 = 0.002;
+/// Data on each side of an event's outer breakpoints that the fit uses, s.
+const FIT_MARGIN_S: f64 = 0.5;
+
+/// What counts as an event.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DetectOptions {
+    pub nominal_frequency_hz: f64,
+    /// Smallest |RoCoF| of an event, pu of nominal frequency per second.
+    pub min_rocof_pu_per_s: f64,
+}
+
+impl DetectOptions {
+    pub fn new(nominal_frequency_hz: f64) -> Self {
+        Self { nominal_frequency_hz, min_rocof_pu_per_s: DEFAULT_MIN_ROCOF_PU_PER_S }
+    }
+
+    fn threshold_hz_per_s(&self) -> f64 {
+        self.min_rocof_pu_per_s * self.nominal_frequency_hz
+    }
+}
+
+/// Least-squares slope of `y` over the centred window `[t_i − w/2, t_i + w/2]` at every sample;
+/// `None` where the window does not fit inside the record or holds fewer than two samples.
+/// O(n) through prefix sums of shifted values (t − t₀, y − y₀), which keeps the cancellation
+/// well below the slopes of interest for records of any practical length.
+pub fn sliding_rocof(t: &[f64], y: &[f64], window_s: f64) -> Vec<Option<f64>> {
+    let n = t.len();
+    let mut out = vec![None; n];
+    if n < 2 || !(window_s > 0.0) {
+        return out;
+    }
+    let (t0, y0) = (t[0], y[0]);
+    let mut st = vec![0.0; n + 1];
+    let mut sy = vec![0.0; n + 1];
+    let mut stt = vec![0.0; n + 1];
+    let mut sty = vec![0.0; n + 1];
+    for i in 0..n {
+        let (a, b) = (t[i] - t0, y[i] - y0);
+        st[i + 1] = st[i] + a;
+        sy[i + 1] = sy[i] + b;
+        stt[i + 1] = stt[i] + a * a;
+        sty[i + 1] = sty[i] + a * b;
+    }
+    let half = 0.5 * window_s;
+    let eps = 1e-9 * window_s;
+    let (mut lo, mut hi) = (0usize, 0usize);
+    for i in 0..n {
+        if t[i] - half < t[0] - eps || t[i] + half > t[n - 1] + eps {
+            continue;
+        }
+        while t[lo] < t[i] - half - eps {
+            lo += 1;
+        }
+        while hi < n && t[hi] <= t[i] + half + eps {
+            hi += 1;
+        }
+        let m = (hi - lo) as f64;
+        if m < 2.0 {
+            continue;
+        }
+        let (s_t, s_y) = (st[hi] - st[lo], sy[hi] - sy[lo]);
+        let sxx = (stt[hi] - stt[lo]) - s_t * s_t / m;
+        let sxy = (sty[hi] - sty[lo]) - s_t * s_y / m;
+        if sxx > 0.0 {
+            out[i] = Some(sxy / sxx).filter(|v| v.is_finite());
+        }
+    }
+    out
+}
+
+/// A continuous piecewise-linear least-squares fit over samples `lo..hi` with breakpoints at
+/// the sample indices `knots`; returns the sum of squared residuals and the segment slopes
+/// (`knots.len() + 1` of them, the first before the first knot).
+fn hinge_fit(t: &[f64], y: &[f64], lo: usize, hi: usize, knots: &[usize]) -> Option<(f64, Vec<f64>)> {
+    let m = knots.len() + 2;
+    let (ta, ya) = (t[lo], y[lo]);
+    let kt: Vec<f64> = knots.iter().map(|&k| t[k] - ta).collect();
+    let mut a = vec![0.0; m * m];
+    let mut b = vec![0.0; m];
+    let mut phi = vec![0.0; m];
+    let basis = |x: f64, phi: &mut [f64]| {
+        phi[0] = 1.0;
+        phi[1] = x;
+        for (p, &k) in phi[2..].iter_mut().zip(&kt) {
+            *p = (x - k).max(0.0);
+        }
+    };
+    for i in lo..hi {
+        basis(t[i] - ta, &mut phi);
+        let v = y[i] - ya;
+        for r in 0..m {
+            b[r] += phi[r] * v;
+            for c in 0..m {
+                a[r * m + c] += phi[r] * phi[c];
+            }
+        }
+    }
+    solve_dense(&mut a, &mut b, m)?;
+    let mut sse = 0.0;
+    for i in lo..hi {
+        basis(t[i] - ta, &mut phi);
+        let fit: f64 = phi.iter().zip(&b).map(|(p, c)| p * c).sum();
+        let e = y[i] - ya - fit;
+        sse += e * e;
+    }
+    let mut slopes = Vec::with_capacity(knots.len() + 1);
+    let mut s = b[1];
+    slopes.push(s);
+    for c in &b[2..] {
+        s += c;
+        slopes.push(s);
+    }
+    Some((sse, slopes))
+}
+
+/// Moves each knot, one at a time, to the sample index in its search range that minimises the
+/// fit's residual, coarse to fine, until no knot moves.
+fn refine_knots(t: &[f64], y: &[f64], lo: usize, hi: usize, knots: &mut [usize], reach: &[(usize, usize)]) {
+    let sse_of = |knots: &[usize]| hinge_fit(t, y, lo, hi, knots).map_or(f64::INFINITY, |(s, _)| s);
+    for _sweep in 0..20 {
+        let mut moved = false;
+        for k in 0..knots.len() {
+            let prev = if k == 0 { lo + 1 } else { knots[k - 1] + 2 };
+            let next = if k + 1 == knots.len() { hi.saturating_sub(2) } else { knots[k + 1].saturating_sub(2) };
+            let a = reach[k].0.max(prev);
+            let b = reach[k].1.min(next);
+            if a > b {
+                continue;
+            }
+            let mut trial = knots.to_vec();
+            let mut best = (sse_of(knots), knots[k]);
+            let mut step = ((b - a) / 32).max(1);
+            let (mut from, mut to) = (a, b);
+            loop {
+                let mut j = from;
+                while j <= to {
+                    trial[k] = j;
+                    let s = sse_of(&trial);
+                    if s < best.0 {
+                        best = (s, j);
+                    }
+                    j += step;
+                }
+                if step == 1 {
+                    break;
+                }
+                from = best.1.saturating_sub(step).max(a);
+                to = (best.1 + step).min(b);
+                step = (step / 4).max(1);
+            }
+            if best.1 != knots[k] {
+                knots[k] = best.1;
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+}
+
+/// The largest-magnitude value of a sliding RoCoF over samples `a..=b`.
+fn extreme(r: &[Option<f64>], a: usize, b: usize) -> Option<f64> {
+    r[a..=b].iter().flatten().copied().max_by(|x, y| x.abs().total_cmp(&y.abs()))
+}
+
+/// RoCoF events of the trace's frequency, each ramp a scoring window, with what was measured.
+pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<DetectedEvent>) {
+    let t = trace.time_s();
+    let f = trace.frequency_hz();
+    let n = t.len();
+    let thr = opts.threshold_hz_per_s();
+    if n < 4 || !(thr > 0.0) {
+        return (Vec::new(), Vec::new());
+    }
+    let r250 = sliding_rocof(t, f, ROCOF_WINDOWS_S[0]);
+    let r500 = sliding_rocof(t, f, ROCOF_WINDOWS_S[1]);
+
+    // Runs of one sign where the 500 ms RoCoF reaches the threshold.
+    let mut runs: Vec<(usize, usize, f64)> = Vec::new();
+    for (i, r) in r500.iter().enumerate() {
+        let Some(r) = r.filter(|r| r.abs() >= thr) else { continue };
+        let sign = r.signum();
+        match runs.last_mut() {
+            Some((_, end, s)) if *end + 1 == i && *s == sign => *end = i,
+            _ => runs.push((i, i, sign)),
+        }
+    }
+    // Rough edges: where the 250 ms RoCoF, of the run's sign, is above half its peak.
+    let mut edges: Vec<(usize, usize)> = Vec::new();
+    for &(a, b, sign) in &runs {
+        let from = t.partition_point(|&x| x < t[a] - ROCOF_WINDOWS_S[0]);
+        let to = t.partition_point(|&x| x <= t[b] + ROCOF_WINDOWS_S[0]).saturating_sub(1);
+        let signed: Vec<(usize, f64)> =
+            (from..=to).filter_map(|i| r250[i].map(|r| (i, r * sign))).filter(|&(_, r)| r > 0.0).collect();
+        let peak = signed.iter().map(|&(_, r)| r).fold(0.0, f64::max);
+        let above: Vec<usize> = signed.iter().filter(|&&(_, r)| r >= 0.5 * peak).map(|&(i, _)| i).collect();
+        edges.push(match (above.first(), above.last()) {
+            (Some(&s), Some(&e)) if e > s => (s, e),
+            _ => (a, b.max(a + 1).min(n - 1)),
+        });
+    }
+    edges.sort_unstable();
+    // Clusters of ramps fitted together: those whose fit margins overlap. Within a cluster,
+    // edges closer than the short RoCoF window are one breakpoint (a down-then-up kink).
+    let mut clusters: Vec<Vec<usize>> = Vec::new();
+    let mut cluster_end = f64::NEG_INFINITY;
+    for (s, e) in edges {
+        if t[s] - cluster_end >= 2.0 * FIT_MARGIN_S || clusters.is_empty() {
+            clusters.push(Vec::new());
+        }
+        cluster_end = cluster_end.max(t[e]);
+        let c = clusters.last_mut().expect("pushed above");
+        for k in [s, e] {
+            match c.last_mut() {
+                Some(last) if t[k] - t[*last] < ROCOF_WINDOWS_S[0] => *last = (*last + k) / 2,
+                _ => c.push(k),
+            }
+        }
+    }
+    let mut windows = Vec::new();
+    let mut events = Vec::new();
+    for (ci, cluster) in clusters.iter().enumerate() {
+        let first = cluster[0];
+        let last = *cluster.last().expect("non-empty");
+        let mut lo_t = t[first] - FIT_MARGIN_S;
+        let mut hi_t = t[last] + FIT_MARGIN_S;
+        if ci > 0 {
+            lo_t = lo_t.max(0.5 * (t[*clusters[ci - 1].last().expect("non-empty")] + t[first]));
+        }
+        if let Some(next) = clusters.get(ci + 1) {
+            hi_t = hi_t.min(0.5 * (t[last] + t[next[0]]));
+        }
+        let lo = t.partition_point(|&x| x < lo_t);
+        let hi = t.partition_point(|&x| x <= hi_t);
+        if hi - lo < cluster.len() + 3 {
+            continue;
+        }
+        let reach: Vec<(usize, usize)> = cluster
+            .iter()
+            .map(|&k| {
+                (
+                    t.partition_point(|&x| x < t[k] - ROCOF_WINDOWS_S[0]),
+                    t.partition_point(|&x| x <= t[k] + ROCOF_WINDOWS_S[0]).saturating_sub(1),
+                )
+            })
+            .collect();
+        let mut ks = cluster.clone();
+        refine_knots(t, f, lo, hi, &mut ks, &reach);
+        let Some((_, slopes)) = hinge_fit(t, f, lo, hi, &ks) else { continue };
+        for (j, pair) in ks.windows(2).enumerate() {
+            let slope = slopes[j + 1];
+            if slope.abs() < thr {
+                continue;
+            }
+            let (a, b) = (pair[0], pair[1]);
+            windows.push(Window { kind: WindowKind::Ramp, start_s: t[a], end_s: t[b] });
+            events.push(DetectedEvent {
+                start_s: t[a],
+                end_s: t[b],
+                rocof_fit_hz_per_s: slope,
+                rocof_250ms_hz_per_s: extreme(&r250, a, b),
+                rocof_500ms_hz_per_s: extreme(&r500, a, b),
+            });
+        }
+    }
+    (windows, events)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic Gaussian noise (xorshift64* and Box–Muller) so the tests never flake.
+    struct Noise(u64);
+    impl Noise {
+        fn uniform(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        }
+        fn gauss(&mut self) -> f64 {
+            let (u, v) = (self.uniform(), self.uniform());
+            (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+        }
+    }
+
+    /// 50 Hz, down at `rate` Hz/s from `t1` for `len` s, then back up at the same rate.
+    fn down_up(rate_hz: f64, t1: f64, len: f64, fs: f64, noise_hz: f64, seed: u64) -> Trace {
+        let n = (8.0 * fs) as usize;
+        let mut g = Noise(seed);
+        let t: Vec<f64> = (0..=n).map(|i| i as f64 / fs).collect();
+        let f: Vec<f64> = t
+            .iter()
+            .map(|&x| {
+                let d = if x < t1 {
+                    0.0
+                } else if x < t1 + len {
+                    -rate_hz * (x - t1)
+                } else if x < t1 + 2.0 * len {
+                    -rate_hz * (t1 + 2.0 * len - x)
+                } else {
+                    0.0
+                };
+                50.0 + d + noise_hz * g.gauss()
+            })
+            .collect();
+        let p = vec![100.0; t.len()];
+        Trace::new(t, f, p).unwrap()
+    }
+
+    #[test]
+    fn sliding_rocof_is_the_ramp_slope_inside_and_none_at_the_ends() {
+        let tr = down_up(2.0, 1.0, 1.0, 100.0, 0.0, 1);
+        let r = sliding_rocof(tr.time_s(), tr.frequency_hz(), 0.25);
+        assert!(r[0].is_none() && r[tr.len() - 1].is_none());
+        // t = 1.5 s: the whole window lies on the down ramp.
+        assert!((r[150].unwrap() + 2.0).abs() < 1e-9);
+        assert!((r[250].unwrap() - 2.0).abs() < 1e-9);
+        assert!(r[50].unwrap().abs() < 1e-12);
+    }
+
+    #[test]
+    fn exact_ramps_are_located_on_their_breakpoints() {
+        for fs in [10.0, 50.0, 1000.0] {
+            let tr = down_up(2.0, 1.0, 1.0, fs, 0.0, 1);
+            let (w, ev) = detect_events(&tr, &DetectOptions::new(50.0));
+            let spans: Vec<(f64, f64)> = w.iter().map(|w| (w.start_s, w.end_s)).collect();
+            assert_eq!(spans.len(), 2, "{fs}: {spans:?}");
+            for ((a, b), (ea, eb)) in spans.iter().zip([(1.0, 2.0), (2.0, 3.0)]) {
+                assert!((a - ea).abs() < 1e-9 && (b - eb).abs() < 1e-9, "{fs}: {spans:?}");
+            }
+            assert!((ev[0].rocof_fit_hz_per_s + 2.0).abs() < 1e-6);
+            assert!((ev[1].rocof_fit_hz_per_s - 2.0).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn noisy_ramps_are_located_within_a_few_samples() {
+        // 5 mHz frequency noise (the issue's recorder noise), three rates, an off-grid start.
+        for (fs, seed) in [(10.0, 7), (50.0, 8), (1000.0, 9)] {
+            let tr = down_up(1.0, 1.3, 0.8, fs, 0.005, seed);
+            let (w, _) = detect_events(&tr, &DetectOptions::new(50.0));
+            assert_eq!(w.len(), 2, "{fs}: {w:?}");
+            let tol = 3.0 / fs;
+            for (got, want) in [(w[0].start_s, 1.3), (w[0].end_s, 2.1), (w[1].start_s, 2.1), (w[1].end_s, 2.9)] {
+                assert!((got - want).abs() <= tol + 1e-9, "{fs}: {got} vs {want}");
+            }
+        }
+    }
+
+    #[test]
+    fn noise_alone_and_slow_drift_are_not_events() {
+        let mut tr = down_up(0.0, 1.0, 1.0, 50.0, 0.005, 3);
+        let (w, _) = detect_events(&tr, &DetectOptions::new(50.0));
+        assert!(w.is_empty(), "{w:?}");
+        // 0.05 Hz/s is below the 0.1 Hz/s threshold of a 50 Hz unit.
+        tr = down_up(0.05, 1.0, 1.0, 50.0, 0.0, 3);
+        assert!(detect_events(&tr, &DetectOptions::new(50.0)).0.is_empty());
+    }
+
+    #[test]
+    fn a_single_ramp_then_hold_gives_one_window() {
+        let t: Vec<f64> = (0..=600).map(|i| f64::from(i) * 0.01).collect();
+        let f: Vec<f64> = t.iter().map(|&x| 60.0 - 0.5 * (x - 2.0).clamp(0.0, 2.0)).collect();
+        let tr = Trace::new(t, f, vec![1.0; 601]).unwrap();
+        let (w, ev) = detect_events(&tr, &DetectOptions::new(60.0));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!((w[0].start_s - 2.0).abs() < 1e-9 && (w[0].end_s - 4.0).abs() < 1e-9, "{w:?}");
+        assert!((ev[0].rocof_500ms_hz_per_s.unwrap() + 0.5).abs() < 1e-9);
+    }
+}

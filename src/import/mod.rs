@@ -1,0 +1,329 @@
+//! Measured data: CSV and COMTRADE (IEEE C37.111) files into a checked [`Trace`].
+//!
+//! Each importer reads its format into plain columns that remember where every sample came
+//! from (a [`Locator`]: the file's line, or the binary record), converts units to the trace
+//! contract (s, Hz, MW, rpm; per-unit values on the unit file's bases), and hands them to
+//! [`quality::check_columns`], which stops with an error naming the file and line on anything
+//! fatal (time not increasing, NaN or infinite values, a channel in the wrong units). What is
+//! only suspicious becomes a [`QualityCheck`] in the scorecard ([`quality::assess`]).
+
+pub mod csv;
+pub mod quality;
+
+use crate::error::{Error, Result};
+use inertia_metrics::{QualityCheck, Trace};
+use std::path::{Path, PathBuf};
+
+/// The unit file's bases for per-unit columns and for the plausibility checks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bases {
+    pub nominal_frequency_hz: f64,
+    pub rated_power_mw: f64,
+    pub rated_speed_rpm: f64,
+}
+
+/// Which file column (CSV header, COMTRADE channel id) holds each trace column.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ColumnMap {
+    pub time: String,
+    pub frequency: String,
+    pub power: String,
+    /// `None`: the trace has no speed (a column named `speed_rpm` is still taken when present
+    /// and no mapping was given, see `speed_explicit`).
+    pub speed: Option<String>,
+    /// A column to store as `mech_power_mw` (the hydraulic-energy split), when named.
+    pub mech_power: Option<String>,
+    /// Whether `speed` was given by the user (then it must exist).
+    pub speed_explicit: bool,
+}
+
+impl Default for ColumnMap {
+    fn default() -> Self {
+        Self {
+            time: "time_s".into(),
+            frequency: "frequency_hz".into(),
+            power: "power_mw".into(),
+            speed: Some("speed_rpm".into()),
+            mech_power: None,
+            speed_explicit: false,
+        }
+    }
+}
+
+impl ColumnMap {
+    /// Parses `time=t,frequency=f_hz,power=p_mw,speed=n` (any subset; `speed=` or
+    /// `speed=none` for no speed). Keys: time, frequency, power, speed, mech_power.
+    pub fn parse(spec: &str) -> Result<Self> {
+        let mut map = Self::default();
+        for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let Some((key, name)) = item.split_once('=') else {
+                return Err(Error::Usage(format!("--columns: `{item}` is not KEY=NAME")));
+            };
+            let name = name.trim().to_owned();
+            let none = name.is_empty() || name.eq_ignore_ascii_case("none");
+            match key.trim() {
+                "time" if !none => map.time = name,
+                "frequency" if !none => map.frequency = name,
+                "power" if !none => map.power = name,
+                "speed" => {
+                    map.speed = (!none).then_some(name);
+                    map.speed_explicit = true;
+                }
+                "mech_power" => map.mech_power = (!none).then_some(name),
+                "time" | "frequency" | "power" => {
+                    return Err(Error::Usage(format!("--columns: `{key}` needs a column name")))
+                }
+                other => {
+                    return Err(Error::Usage(format!(
+                        "--columns: unknown key `{other}` (keys: time, frequency, power, speed, mech_power)"
+                    )))
+                }
+            }
+        }
+        Ok(map)
+    }
+}
+
+/// Units of the imported columns. `None`: the format's default (CSV: s, Hz, MW, rpm;
+/// COMTRADE: the channel's unit field).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Units {
+    pub frequency: Option<Unit>,
+    pub power: Option<Unit>,
+    pub speed: Option<Unit>,
+}
+
+/// A physical unit the importer converts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unit {
+    Hz,
+    MilliHz,
+    W,
+    KW,
+    MW,
+    GW,
+    Rpm,
+    /// Per unit on the unit file's base of the quantity.
+    Pu,
+}
+
+/// What a column measures, for unit conversion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    Frequency,
+    Power,
+    Speed,
+}
+
+impl Quantity {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Frequency => "frequency",
+            Self::Power => "power",
+            Self::Speed => "speed",
+        }
+    }
+}
+
+impl Unit {
+    /// Parses a unit name as written in `--units` or a COMTRADE `uu` field (case-insensitive).
+    /// `mHz` is millihertz; `MHz` is refused.
+    pub fn parse(q: Quantity, s: &str) -> Option<Self> {
+        let raw = s.trim();
+        if raw == "MHz" {
+            return None;
+        }
+        let s = raw.to_ascii_lowercase();
+        let u = match s.as_str() {
+            "pu" | "p.u." | "p.u" => Self::Pu,
+            "hz" => Self::Hz,
+            "mhz" => Self::MilliHz,
+            "w" => Self::W,
+            "kw" => Self::KW,
+            "mw" => Self::MW,
+            "gw" => Self::GW,
+            "rpm" | "r/min" | "1/min" | "min-1" => Self::Rpm,
+            _ => return None,
+        };
+        let ok = match q {
+            Quantity::Frequency => matches!(u, Self::Hz | Self::MilliHz | Self::Pu),
+            Quantity::Power => matches!(u, Self::W | Self::KW | Self::MW | Self::GW | Self::Pu),
+            Quantity::Speed => matches!(u, Self::Rpm | Self::Pu),
+        };
+        ok.then_some(u)
+    }
+
+    /// Factor to the trace's unit (Hz, MW, rpm).
+    pub fn factor(self, q: Quantity, bases: &Bases) -> f64 {
+        match self {
+            Self::Hz | Self::MW | Self::Rpm => 1.0,
+            Self::MilliHz | Self::KW => 1e-3,
+            Self::W => 1e-6,
+            Self::GW => 1e3,
+            Self::Pu => match q {
+                Quantity::Frequency => bases.nominal_frequency_hz,
+                Quantity::Power => bases.rated_power_mw,
+                Quantity::Speed => bases.rated_speed_rpm,
+            },
+        }
+    }
+}
+
+impl Units {
+    /// Parses `frequency=pu,power=kW,speed=pu`.
+    pub fn parse(spec: &str) -> Result<Self> {
+        let mut u = Self::default();
+        for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let Some((key, name)) = item.split_once('=') else {
+                return Err(Error::Usage(format!("--units: `{item}` is not KEY=UNIT")));
+            };
+            let (q, slot) = match key.trim() {
+                "frequency" => (Quantity::Frequency, &mut u.frequency),
+                "power" => (Quantity::Power, &mut u.power),
+                "speed" => (Quantity::Speed, &mut u.speed),
+                other => {
+                    return Err(Error::Usage(format!("--units: unknown key `{other}` (keys: frequency, power, speed)")))
+                }
+            };
+            *slot = Some(Unit::parse(q, name).ok_or_else(|| {
+                Error::Usage(format!(
+                    "--units: `{}` is not a {} unit (use {})",
+                    name.trim(),
+                    q.name(),
+                    match q {
+                        Quantity::Frequency => "Hz, mHz or pu",
+                        Quantity::Power => "W, kW, MW, GW or pu",
+                        Quantity::Speed => "rpm or pu",
+                    }
+                ))
+            })?);
+        }
+        Ok(u)
+    }
+}
+
+/// Which COMTRADE values to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ValueSide {
+    /// Primary values (the plant side of the instrument transformers).
+    #[default]
+    Primary,
+    Secondary,
+}
+
+/// Everything the importers need to know besides the file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportOptions {
+    pub columns: ColumnMap,
+    pub units: Units,
+    /// CSV field separator; `None`: detected from the header line.
+    pub separator: Option<u8>,
+    /// CSV numbers use a decimal comma (`49,98`).
+    pub decimal_comma: bool,
+    pub values: ValueSide,
+}
+
+impl Default for ImportOptions {
+    fn default() -> Self {
+        Self {
+            columns: ColumnMap::default(),
+            units: Units::default(),
+            separator: None,
+            decimal_comma: false,
+            values: ValueSide::Primary,
+        }
+    }
+}
+
+/// Where each sample of an imported trace came from, for messages.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Locator {
+    /// Text files: the 1-based line of each sample.
+    Lines { file: PathBuf, lines: Vec<usize> },
+    /// Binary COMTRADE data: fixed-size records from the start of the file.
+    Records { file: PathBuf, record_bytes: usize },
+}
+
+impl Locator {
+    pub fn file(&self) -> &Path {
+        match self {
+            Self::Lines { file, .. } | Self::Records { file, .. } => file,
+        }
+    }
+
+    /// `line 12` or `record 5 (byte 72)` for sample `row` (0-based).
+    pub fn describe(&self, row: usize) -> String {
+        match self {
+            Self::Lines { lines, .. } => {
+                lines.get(row).map_or_else(|| format!("sample {}", row + 1), |l| format!("line {l}"))
+            }
+            Self::Records { record_bytes, .. } => {
+                format!("record {} (byte {})", row + 1, row * record_bytes)
+            }
+        }
+    }
+
+    /// An error at sample `row`: "`file` is not a valid trace file: line 12: reason".
+    pub fn error(&self, row: usize, reason: impl std::fmt::Display) -> Error {
+        Error::Parse {
+            path: self.file().to_owned(),
+            kind: "trace",
+            message: format!("{}: {reason}", self.describe(row)),
+        }
+    }
+}
+
+/// Named columns read from a file, in trace units, with their origin. `extra` holds further
+/// channels under their file names.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Columns {
+    pub time_s: Vec<f64>,
+    pub frequency_hz: Vec<f64>,
+    pub power_mw: Vec<f64>,
+    pub speed_rpm: Option<Vec<f64>>,
+    pub extra: Vec<(String, Vec<f64>)>,
+    /// The file names of the mapped columns, for messages: frequency, power, speed.
+    pub names: [String; 3],
+    pub locator: Locator,
+}
+
+/// An imported trace and what the import noticed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Imported {
+    pub trace: Trace,
+    /// `csv`, `comtrade-1999-binary`, …
+    pub format: String,
+    pub locator: Locator,
+    /// Findings of the import itself (dropped columns, raw values at the recorder's limits, …).
+    pub checks: Vec<QualityCheck>,
+}
+
+/// The two formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Csv,
+    Comtrade,
+}
+
+impl Format {
+    /// By extension: `.cfg` (or `.dat` with a `.cfg` beside it) is COMTRADE, anything else CSV.
+    pub fn of(path: &Path) -> Self {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("cfg" | "dat") => Self::Comtrade,
+            _ => Self::Csv,
+        }
+    }
+}
+
+/// Reads a trace file of either format and runs the fatal data checks.
+pub fn import(path: &Path, opts: &ImportOptions, bases: &Bases) -> Result<Imported> {
+    let (columns, format, mut checks) = match Format::of(path) {
+        Format::Csv => csv::read(path, opts, bases)?,
+        Format::Comtrade => {
+            return Err(Error::Usage(format!("`{}`: COMTRADE import is not built yet", path.display())))
+        }
+    };
+    let (trace, mut more) = quality::check_columns(columns.clone(), bases)?;
+    checks.append(&mut more);
+    Ok(Imported { trace, format, locator: columns.locator, checks })
+}

@@ -1,0 +1,374 @@
+//! Data-quality checks on imported traces.
+//!
+//! Fatal (exit 2, the message names the file and the line or record): time not increasing,
+//! NaN or infinite values in a mapped column, a frequency, power or speed column whose typical
+//! value is so far from the unit file's nominal values that it must be the wrong channel, the
+//! wrong unit or the wrong unit file, and (in `score`) too few pre-event samples before the
+//! first window.
+//!
+//! Reported in the scorecard (`data_quality.checks`, `pass` or `warn`): sample rate (response
+//! time needs ≥ 20 samples/s; below that the metrics crate reports it as `null` with the reason),
+//! gaps in the time base, the number of pre-event samples, clipped (flat-topped) signals inside
+//! a scoring window, frequency excursions beyond ±5 % of nominal, and what the importer itself
+//! noticed (dropped channels, values at a recorder's declared limits, …).
+
+use super::{Bases, Columns};
+use crate::error::Result;
+use inertia_metrics::numeric::sample_range;
+use inertia_metrics::window::{MIN_RATE_FOR_RESPONSE_TIME, PRE_EVENT_S};
+use inertia_metrics::{QualityCheck, QualityStatus, Trace, TraceError, Window};
+
+/// A frequency whose median is this far from nominal (relative) is the wrong channel or unit.
+pub const FREQUENCY_FATAL_REL: f64 = 0.10;
+/// Frequency excursions beyond this (relative to nominal) are reported.
+pub const FREQUENCY_WARN_REL: f64 = 0.05;
+/// A power whose median magnitude exceeds this multiple of the rating is in the wrong unit.
+pub const POWER_FATAL_RATIO: f64 = 5.0;
+/// A speed whose median is outside this band (relative to rated) is the wrong channel or unit.
+pub const SPEED_FATAL_BAND: [f64; 2] = [0.5, 1.5];
+/// A time step longer than this multiple of the median step is a gap.
+pub const GAP_FACTOR: f64 = 1.5;
+/// Fewer pre-event samples than this make the ΔP reference noisy: reported.
+pub const MIN_PRE_EVENT_SAMPLES: usize = 5;
+/// A run of equal extreme samples this long (and ≥ 5 % of the window) looks clipped.
+pub const CLIP_MIN_RUN: usize = 3;
+
+fn pass(check: &str, detail: String) -> QualityCheck {
+    QualityCheck { check: check.into(), status: QualityStatus::Pass, detail }
+}
+
+fn warn(check: &str, detail: String) -> QualityCheck {
+    QualityCheck { check: check.into(), status: QualityStatus::Warn, detail }
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if s.is_empty() {
+        return f64::NAN;
+    }
+    s.sort_by(f64::total_cmp);
+    s[s.len() / 2]
+}
+
+/// Median sample rate, samples per second.
+pub fn sample_rate_hz(t: &[f64]) -> Option<f64> {
+    let dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let m = median(&dt);
+    (m > 0.0).then(|| 1.0 / m)
+}
+
+/// The fatal checks, then the trace. Non-finite extra channels are dropped with a warning.
+pub fn check_columns(c: Columns, bases: &Bases) -> Result<(Trace, Vec<QualityCheck>)> {
+    let loc = &c.locator;
+    let n = c.time_s.len();
+    if n < 2 {
+        return Err(crate::error::Error::Parse {
+            path: loc.file().to_owned(),
+            kind: "trace",
+            message: format!("holds {n} samples; a trace needs at least 2"),
+        });
+    }
+    let t = &c.time_s;
+    for row in 0..n {
+        if !t[row].is_finite() {
+            return Err(loc.error(row, format!("time is {}", t[row])));
+        }
+        if row > 0 && t[row] <= t[row - 1] {
+            let verb = if t[row] == t[row - 1] { "repeats" } else { "goes backwards" };
+            return Err(loc
+                .error(row, format!("time {verb}: {} s after {} s on {}", t[row], t[row - 1], loc.describe(row - 1))));
+        }
+    }
+    let [fname, pname, sname] = &c.names;
+    let mapped: [(&str, &str, Option<&Vec<f64>>); 3] = [
+        ("frequency", fname, Some(&c.frequency_hz)),
+        ("power", pname, Some(&c.power_mw)),
+        ("speed", sname, c.speed_rpm.as_ref()),
+    ];
+    for (what, name, col) in mapped {
+        if let Some(col) = col {
+            if let Some(row) = col.iter().position(|v| !v.is_finite()) {
+                return Err(loc.error(row, format!("{what} (`{name}`) is {}", col[row])));
+            }
+        }
+    }
+    let (f0, fm) = plausibility(&c, bases)?;
+
+    let mut checks = vec![
+        pass("time base", format!("{n} samples, strictly increasing from {} s to {} s", t[0], t[n - 1])),
+        pass("finite values", "no NaN or infinite value in frequency, power or speed".into()),
+    ];
+    let worst = c
+        .frequency_hz
+        .iter()
+        .enumerate()
+        .max_by(|a, b| (a.1 - f0).abs().total_cmp(&(b.1 - f0).abs()))
+        .map(|(i, f)| (i, *f))
+        .expect("n ≥ 2");
+    let dev = (worst.1 - f0) / f0;
+    checks.push(if dev.abs() > FREQUENCY_WARN_REL {
+        warn(
+            "frequency range",
+            format!(
+                "frequency reaches {} Hz ({:+.1} % of nominal {f0} Hz) at {}: check the channel",
+                worst.1,
+                100.0 * dev,
+                loc.describe(worst.0)
+            ),
+        )
+    } else {
+        pass("frequency range", format!("within {:.2} % of nominal {f0} Hz (median {fm} Hz)", 100.0 * dev.abs()))
+    });
+
+    let mut trace =
+        Trace::new(c.time_s.clone(), c.frequency_hz.clone(), c.power_mw.clone()).map_err(|e| trace_error(&c, &e))?;
+    if let Some(s) = c.speed_rpm.clone() {
+        trace = trace.with_speed(s).map_err(|e| trace_error(&c, &e))?;
+    }
+    for (name, values) in c.extra {
+        if let Some(row) = values.iter().position(|v| !v.is_finite()) {
+            checks.push(warn(
+                "extra channels",
+                format!("channel `{name}` is {} at {}: left out of the trace", values[row], loc.describe(row)),
+            ));
+            continue;
+        }
+        if trace.channel(&name).is_some() || trace.column_names().contains(&name.as_str()) {
+            checks.push(warn("extra channels", format!("channel `{name}` appears twice: the first is kept")));
+            continue;
+        }
+        trace = trace.with_channel(&name, values).map_err(|e| trace_error_at(loc, &e))?;
+    }
+    Ok((trace, checks))
+}
+
+/// Frequency, power and speed in the range the unit file makes plausible, else an error at the
+/// first sample out of it. Returns the nominal and the median frequency.
+fn plausibility(c: &Columns, bases: &Bases) -> Result<(f64, f64)> {
+    let loc = &c.locator;
+    let [fname, pname, sname] = &c.names;
+    let f0 = bases.nominal_frequency_hz;
+    let fm = median(&c.frequency_hz);
+    if (fm - f0).abs() > FREQUENCY_FATAL_REL * f0 {
+        let row = c.frequency_hz.iter().position(|f| (f - f0).abs() > FREQUENCY_FATAL_REL * f0).unwrap_or(0);
+        return Err(loc.error(
+            row,
+            format!(
+                "frequency (`{fname}`) is {} Hz, median {fm} Hz, far from the unit's nominal {f0} Hz: the wrong \
+                 channel, unit (--units frequency=pu|Hz|mHz) or unit file?",
+                c.frequency_hz[row]
+            ),
+        ));
+    }
+    let pb = bases.rated_power_mw;
+    let pm = median(&c.power_mw.iter().map(|p| p.abs()).collect::<Vec<_>>());
+    if pm > POWER_FATAL_RATIO * pb {
+        let row = c.power_mw.iter().position(|p| p.abs() > POWER_FATAL_RATIO * pb).unwrap_or(0);
+        return Err(loc.error(
+            row,
+            format!(
+                "power (`{pname}`) is {} MW, median magnitude {pm} MW, {:.0} times the unit's rated {pb} MW: \
+                 is it in W or kW (--units power=W|kW|MW|pu)?",
+                c.power_mw[row],
+                pm / pb
+            ),
+        ));
+    }
+    if let Some(s) = &c.speed_rpm {
+        let nb = bases.rated_speed_rpm;
+        let sm = median(s);
+        if !(sm >= SPEED_FATAL_BAND[0] * nb && sm <= SPEED_FATAL_BAND[1] * nb) {
+            let row =
+                s.iter().position(|v| !(*v >= SPEED_FATAL_BAND[0] * nb && *v <= SPEED_FATAL_BAND[1] * nb)).unwrap_or(0);
+            return Err(loc.error(
+                row,
+                format!(
+                    "speed (`{sname}`) is {} rpm, median {sm} rpm, far from the unit's rated {nb} rpm: the wrong \
+                     channel or unit (--units speed=rpm|pu)?",
+                    s[row]
+                ),
+            ));
+        }
+    }
+
+    Ok((f0, fm))
+}
+
+fn trace_error(c: &Columns, e: &TraceError) -> crate::error::Error {
+    trace_error_at(&c.locator, e)
+}
+
+fn trace_error_at(loc: &super::Locator, e: &TraceError) -> crate::error::Error {
+    match e {
+        TraceError::TimeNotIncreasing { row, .. } | TraceError::NotFinite { row, .. } => loc.error(*row, e),
+        _ => crate::error::Error::Parse { path: loc.file().to_owned(), kind: "trace", message: e.to_string() },
+    }
+}
+
+/// The checks that need the scoring windows.
+pub fn assess(trace: &Trace, windows: &[Window], loc: &super::Locator) -> Vec<QualityCheck> {
+    let t = trace.time_s();
+    let mut out = Vec::new();
+    let dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let step = median(&dt);
+    let rate = 1.0 / step;
+    out.push(if rate >= MIN_RATE_FOR_RESPONSE_TIME {
+        pass("sample rate", format!("{rate:.3} samples/s (median step {step:.4e} s)"))
+    } else {
+        warn(
+            "sample rate",
+            format!(
+                "{rate:.3} samples/s: response_time_s needs at least {MIN_RATE_FOR_RESPONSE_TIME} samples/s and is \
+                 reported as null; the other metrics hold"
+            ),
+        )
+    });
+
+    let gaps: Vec<usize> = (0..dt.len()).filter(|&i| dt[i] > GAP_FACTOR * step).collect();
+    out.push(if let Some(&g) = gaps.iter().max_by(|&&a, &&b| dt[a].total_cmp(&dt[b])) {
+        let inside = gaps
+            .iter()
+            .filter(|&&i| windows.iter().any(|w| t[i + 1] > w.start_s - PRE_EVENT_S && t[i] < w.end_s))
+            .count();
+        warn(
+            "gaps",
+            format!(
+                "{} gap(s) longer than {GAP_FACTOR} × the median step; the longest is {} s, from {} s to {} s \
+                 ({} to {}); {inside} of them in a scoring window or its pre-event interval",
+                gaps.len(),
+                dt[g],
+                t[g],
+                t[g + 1],
+                loc.describe(g),
+                loc.describe(g + 1)
+            ),
+        )
+    } else {
+        pass("gaps", format!("no step longer than {GAP_FACTOR} × the median"))
+    });
+
+    if let Some(first) = windows.iter().map(|w| w.start_s).reduce(f64::min) {
+        let pre = sample_range(t, first - PRE_EVENT_S, first, true).len();
+        let detail = format!("{pre} samples in the {PRE_EVENT_S} s before the first window at {first} s");
+        out.push(if pre >= MIN_PRE_EVENT_SAMPLES {
+            pass("pre-event samples", detail)
+        } else {
+            warn("pre-event samples", format!("only {detail}: the ΔP reference is noisy"))
+        });
+    }
+
+    let mut clipped = Vec::new();
+    let mut channels: Vec<(&str, &[f64])> =
+        vec![("frequency_hz", trace.frequency_hz()), ("power_mw", trace.power_mw())];
+    if let Some(s) = trace.speed_rpm() {
+        channels.push(("speed_rpm", s));
+    }
+    for (wi, w) in windows.iter().enumerate() {
+        let r = sample_range(t, w.start_s, w.end_s, true);
+        if r.len() < 2 * CLIP_MIN_RUN {
+            continue;
+        }
+        for (name, y) in &channels {
+            if let Some((run, at, value)) = flat_extreme(&y[r.clone()]) {
+                if run >= CLIP_MIN_RUN && run * 20 >= r.len() {
+                    clipped.push(format!(
+                        "`{name}` holds its extreme {value} for {run} samples from {} in window {wi} ({} s to {} s)",
+                        loc.describe(r.start + at),
+                        w.start_s,
+                        w.end_s
+                    ));
+                }
+            }
+        }
+    }
+    out.push(if clipped.is_empty() {
+        pass("clipping", "no flat-topped signal inside a scoring window".into())
+    } else {
+        warn("clipping", format!("{}: clipped by the recorder, or the unit at a limit", clipped.join("; ")))
+    });
+    out
+}
+
+/// The longest run of samples equal to the slice's maximum or minimum, when the slice varies:
+/// (length, start index, value).
+fn flat_extreme(y: &[f64]) -> Option<(usize, usize, f64)> {
+    let hi = y.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let lo = y.iter().copied().fold(f64::INFINITY, f64::min);
+    if !(hi > lo) {
+        return None;
+    }
+    let mut best: Option<(usize, usize, f64)> = None;
+    for target in [hi, lo] {
+        let mut i = 0;
+        while i < y.len() {
+            if y[i] == target {
+                let s = i;
+                while i < y.len() && y[i] == target {
+                    i += 1;
+                }
+                if best.map_or(true, |b| i - s > b.0) {
+                    best = Some((i - s, s, target));
+                }
+            } else {
+                i += 1;
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::import::Locator;
+    use std::path::PathBuf;
+
+    const BASES: Bases = Bases { nominal_frequency_hz: 50.0, rated_power_mw: 400.0, rated_speed_rpm: 375.0 };
+
+    fn cols(t: Vec<f64>, f: Vec<f64>, p: Vec<f64>) -> Columns {
+        let n = t.len();
+        Columns {
+            time_s: t,
+            frequency_hz: f,
+            power_mw: p,
+            speed_rpm: None,
+            extra: Vec::new(),
+            names: ["f".into(), "p".into(), String::new()],
+            locator: Locator::Lines { file: PathBuf::from("x.csv"), lines: (2..n + 2).collect() },
+        }
+    }
+
+    #[test]
+    fn fatal_checks_name_the_line() {
+        let e = check_columns(cols(vec![0.0, 0.2, 0.1], vec![50.0; 3], vec![1.0; 3]), &BASES).unwrap_err();
+        assert!(e.to_string().contains("line 4: time goes backwards: 0.1 s after 0.2 s on line 3"), "{e}");
+        let e = check_columns(cols(vec![0.0, 0.1, 0.2], vec![50.0, f64::NAN, 50.0], vec![1.0; 3]), &BASES).unwrap_err();
+        assert!(e.to_string().contains("line 3: frequency (`f`) is NaN"), "{e}");
+        // A per-unit frequency read as Hz.
+        let e = check_columns(cols(vec![0.0, 0.1], vec![1.0, 1.0], vec![1.0; 2]), &BASES).unwrap_err();
+        assert!(e.to_string().contains("far from the unit's nominal 50 Hz"), "{e}");
+        // Power in W read as MW.
+        let e = check_columns(cols(vec![0.0, 0.1], vec![50.0; 2], vec![2.8e8; 2]), &BASES).unwrap_err();
+        assert!(e.to_string().contains("in W or kW"), "{e}");
+    }
+
+    #[test]
+    fn gaps_low_rate_and_clipping_are_warnings() {
+        let mut t: Vec<f64> = (0..40).map(|i| f64::from(i) * 0.1).collect();
+        t[30] = 3.05; // irregular but not a gap
+        t.remove(20); // a 0.2 s gap at 1.9 → 2.1 s
+        let n = t.len();
+        let p: Vec<f64> =
+            t.iter().map(|&x| if x > 1.0 { (280.0 + 500.0 * (x - 1.0)).min(400.0) } else { 280.0 }).collect();
+        let c = cols(t, vec![50.0; n], p);
+        let (trace, _) = check_columns(c.clone(), &BASES).unwrap();
+        let w = Window { kind: inertia_metrics::WindowKind::Ramp, start_s: 1.0, end_s: 3.0 };
+        let checks = assess(&trace, &[w], &c.locator);
+        let by = |name: &str| checks.iter().find(|c| c.check == name).unwrap();
+        assert_eq!(by("sample rate").status, QualityStatus::Warn);
+        assert!(by("gaps").detail.starts_with("1 gap(s)") && by("gaps").detail.contains("line 21 to line 22"));
+        assert_eq!(by("clipping").status, QualityStatus::Warn, "{checks:?}");
+        assert!(by("clipping").detail.contains("`power_mw` holds its extreme 400"));
+        assert_eq!(by("pre-event samples").status, QualityStatus::Pass);
+    }
+}
