@@ -7,6 +7,7 @@
 //! fatal (time not increasing, NaN or infinite values, a channel in the wrong units). What is
 //! only suspicious becomes a [`QualityCheck`] in the scorecard ([`quality::assess`]).
 
+pub mod comtrade;
 pub mod csv;
 pub mod quality;
 
@@ -319,9 +320,7 @@ impl Format {
 pub fn import(path: &Path, opts: &ImportOptions, bases: &Bases) -> Result<Imported> {
     let (columns, format, mut checks) = match Format::of(path) {
         Format::Csv => csv::read(path, opts, bases)?,
-        Format::Comtrade => {
-            return Err(Error::Usage(format!("`{}`: COMTRADE import is not built yet", path.display())))
-        }
+        Format::Comtrade => comtrade::read_columns(path, opts, bases)?,
     };
     let (trace, mut more) = quality::check_columns(columns.clone(), bases)?;
     checks.append(&mut more);

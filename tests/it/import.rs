@@ -215,9 +215,11 @@ fn check_truth(sc: &Value, fs: f64, noise: bool) -> f64 {
         let want = true_response_s();
         // First sample at or after the true crossing: within one sample period, late.
         if noise {
-            // 1 % noise on a ΔP rising at A/T·e^{−…} ≈ 310 MW/s at the crossing shifts it by
-            // about σ/slope ≈ 9 ms; allow three of those or one sample, whichever is larger.
-            assert!((got - want).abs() <= (3.0 * 0.01 * P0_MW / 310.0).max(1.0 / fs) + 1e-9, "{fs}/s: {got} vs {want}");
+            // 1 % noise (σ = 2.8 MW) on a ΔP rising at A/T·e^{−(t−d)/T} ≈ 310 MW/s at the crossing
+            // moves the first sample above 90 % by about σ/slope ≈ 9 ms: allow three of those on
+            // top of the one-sample quantisation.
+            let tol = 1.0 / fs + 3.0 * 0.01 * P0_MW / 310.0;
+            assert!((got - want).abs() <= tol + 1e-9, "{fs}/s: {got} vs {want}");
         } else {
             assert!(got >= want - 1e-9 && got - want <= 1.0 / fs + 1e-9, "{fs}/s: {got} vs {want}");
         }
@@ -474,4 +476,343 @@ fn csv_options_semicolon_decimal_comma_per_unit_and_mapping() {
     }
     let checks = b["cases"][0]["data_quality"]["checks"].as_array().unwrap();
     assert!(checks.iter().any(|c| c["detail"].as_str().unwrap().contains("`Kommentar` is not numeric")));
+}
+
+// ---------------------------------------------------------------------------------------------
+// COMTRADE: a small writer for the synthetic truth, in every data type and revision.
+// ---------------------------------------------------------------------------------------------
+
+#[derive(Clone, Copy)]
+pub struct Spec {
+    pub rev: u16,
+    /// ASCII, BINARY, BINARY32 or FLOAT32.
+    pub ty: &'static str,
+    /// Write timestamps (else zeros / empty fields: time must come from the rate).
+    pub stamps: bool,
+}
+
+/// Channels F (Hz), P and N (rpm). P is written in kW (revision 1991, no P/S fields) or in MW as
+/// secondary values of a 2000:1 ratio (1999, 2013), so unit and side conversion are exercised.
+/// Integer types use `value = a·raw + b` with a resolution far below the noise.
+pub fn write_comtrade(dir: &Path, name: &str, s: &Synthetic, fs: f64, spec: Spec) -> PathBuf {
+    let n = s.t.len();
+    let ps = spec.rev >= 1999;
+    let (p_unit, p_scale) = if ps { ("MW", 1.0 / 2000.0) } else { ("kW", 1000.0) };
+    // (id, unit, a, b, values as stored)
+    let chans: Vec<(&str, &str, f64, f64, Vec<f64>)> = vec![
+        ("F", "Hz", 1e-4, 50.0, s.f.clone()),
+        ("P", p_unit, 0.02 * p_scale, 300.0 * p_scale, s.p.iter().map(|v| v * p_scale).collect()),
+        ("N", "rpm", 1e-3, 365.0, s.n.clone()),
+    ];
+    let float = spec.ty == "FLOAT32";
+    let mut cfg = String::new();
+    let _ = writeln!(
+        cfg,
+        "synthetic,inertia-score-tests{}",
+        if spec.rev == 1991 { String::new() } else { format!(",{}", spec.rev) }
+    );
+    let _ = writeln!(cfg, "4,3A,1D");
+    for (i, (id, unit, a, b, _)) in chans.iter().enumerate() {
+        let (a, b) = if float { (1.0, 0.0) } else { (*a, *b) };
+        if ps {
+            let side = if *id == "P" { "2000,1,S" } else { "1,1,P" };
+            let _ = writeln!(cfg, "{},{id},,,{unit},{a},{b},,-32767,32767,{side}", i + 1);
+        } else {
+            let _ = writeln!(cfg, "{},{id},,,{unit},{a},{b},0,-32767,32767", i + 1);
+        }
+    }
+    let _ = writeln!(cfg, "{}", if ps { "1,TRIG,,,0" } else { "1,TRIG,0" });
+    let _ = writeln!(cfg, "50\n1\n{fs},{n}\n01/01/2024,00:00:00.000000\n01/01/2024,00:00:01.000000\n{}", spec.ty);
+    if spec.rev >= 1999 {
+        let _ = writeln!(cfg, "1");
+    }
+    if spec.rev == 2013 {
+        let _ = writeln!(cfg, "0,0\n0,0");
+    }
+    let cfg_path = dir.join(format!("{name}.cfg"));
+    std::fs::write(&cfg_path, cfg).unwrap();
+    let raw = |c: &(&str, &str, f64, f64, Vec<f64>), k: usize| ((c.4[k] - c.3) / c.2).round();
+    let ts = |k: usize| if spec.stamps { (s.t[k] * 1e6).round() as u32 } else { 0 };
+    let trig = |k: usize| u16::from(s.t[k] >= 1.0);
+    let mut dat = Vec::new();
+    for k in 0..n {
+        if spec.ty == "ASCII" {
+            let stamp = if spec.stamps { ts(k).to_string() } else { String::new() };
+            let vals: Vec<String> = chans.iter().map(|c| format!("{}", raw(c, k) as i64)).collect();
+            let _ = writeln!(text_sink(&mut dat), "{},{stamp},{},{}", k + 1, vals.join(","), trig(k));
+        } else {
+            dat.extend_from_slice(&(k as u32 + 1).to_le_bytes());
+            dat.extend_from_slice(&ts(k).to_le_bytes());
+            for c in &chans {
+                match spec.ty {
+                    "BINARY" => dat.extend_from_slice(&(raw(c, k) as i16).to_le_bytes()),
+                    "BINARY32" => dat.extend_from_slice(&(raw(c, k) as i32).to_le_bytes()),
+                    "FLOAT32" => dat.extend_from_slice(&(c.4[k] as f32).to_le_bytes()),
+                    other => panic!("{other}"),
+                }
+            }
+            dat.extend_from_slice(&trig(k).to_le_bytes());
+        }
+    }
+    std::fs::write(dir.join(format!("{name}.dat")), dat).unwrap();
+    cfg_path
+}
+
+/// A `fmt::Write` view of a byte buffer.
+fn text_sink(buf: &mut Vec<u8>) -> impl std::fmt::Write + '_ {
+    struct Sink<'a>(&'a mut Vec<u8>);
+    impl std::fmt::Write for Sink<'_> {
+        fn write_str(&mut self, s: &str) -> std::fmt::Result {
+            self.0.extend_from_slice(s.as_bytes());
+            Ok(())
+        }
+    }
+    Sink(buf)
+}
+
+#[test]
+fn comtrade_synthetic_truth_in_every_type_rate_and_revision() {
+    let dir = tempdir();
+    let unit = vs_unit(dir.path());
+    let profile = bundled("profiles/rocof-2hz-1s.toml");
+    let cases = [
+        (10.0, Spec { rev: 1991, ty: "ASCII", stamps: true }),
+        (50.0, Spec { rev: 1999, ty: "BINARY", stamps: false }),
+        (50.0, Spec { rev: 1999, ty: "ASCII", stamps: false }),
+        (1000.0, Spec { rev: 2013, ty: "BINARY32", stamps: true }),
+        (1000.0, Spec { rev: 2013, ty: "FLOAT32", stamps: false }),
+    ];
+    for (fs, spec) in cases {
+        for noise in [false, true] {
+            let s = synthetic(fs, noise, 7);
+            let name = format!("syn-{}-{}-{fs}-{noise}", spec.rev, spec.ty);
+            let cfg = write_comtrade(dir.path(), &name, &s, fs, spec);
+            let mut args = vec![
+                "--trace",
+                cfg.to_str().unwrap(),
+                "--unit",
+                unit.to_str().unwrap(),
+                "--columns",
+                "frequency=F,power=P,speed=N",
+            ];
+            if fs < 20.0 {
+                args.extend(["--profile", profile.to_str().unwrap()]);
+            }
+            let (code, out, err, sc) = score(&args, &dir.path().join(format!("out-{name}")));
+            assert!(code < 2, "{name}: {out}{err}");
+            let sc = sc.unwrap();
+            let q = &sc["cases"][0]["data_quality"];
+            assert_eq!(q["format"], format!("comtrade-{}-{}", spec.rev, spec.ty.to_ascii_lowercase()));
+            assert_eq!(num(&q["sample_rate_hz"]).map(|r| (r - fs).abs() < 1e-6 * fs), Some(true), "{q}");
+            check_truth(&sc, fs, noise);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The real recordings of ../shared/reference/comtrade (third-party, MIT; read from there, never
+// copied): every channel's a, b and first/last raw and scaled value as SOURCES.md lists them,
+// plus the time base and the digital facts it states.
+// ---------------------------------------------------------------------------------------------
+
+// The skip notice is the one thing a test prints on purpose.
+#[allow(clippy::print_stdout)]
+fn reference_dir() -> Option<PathBuf> {
+    // Workspace root = CARGO_MANIFEST_DIR; the shared folder sits beside it.
+    let d = root().join("../shared/reference/comtrade");
+    if d.join("SOURCES.md").is_file() {
+        Some(d)
+    } else {
+        println!("skipped: {} is absent (the real COMTRADE samples live outside the repository)", d.display());
+        None
+    }
+}
+
+/// The channel tables of SOURCES.md: pair (`folder/file.cfg`) → rows of
+/// (id, a, b, first raw, first scaled, last raw, last scaled).
+type ChannelRow = (String, [f64; 6]);
+
+fn sources_tables(text: &str) -> Vec<(String, Vec<ChannelRow>)> {
+    let mut out: Vec<(String, Vec<ChannelRow>)> = Vec::new();
+    for line in text.lines() {
+        if let Some(rest) = line.strip_prefix("## ") {
+            if let Some(cfg) = rest.split('`').nth(1) {
+                out.push((cfg.to_owned(), Vec::new()));
+            }
+            continue;
+        }
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if cells.len() != 11 || cells[1].parse::<usize>().is_err() {
+            continue;
+        }
+        let v: Vec<f64> = [4, 5, 6, 7, 8, 9].iter().map(|&i| cells[i].parse().unwrap()).collect();
+        if let Some(last) = out.last_mut() {
+            last.1.push((cells[2].trim_matches('`').to_owned(), [v[0], v[1], v[2], v[3], v[4], v[5]]));
+        }
+    }
+    out
+}
+
+fn close(got: f64, want: f64) -> bool {
+    (got - want).abs() <= 1e-9 * want.abs().max(1e-300) || (want == 0.0 && got.abs() < 1e-12)
+}
+
+#[test]
+fn real_comtrade_samples_import_with_the_documented_values() {
+    use inertia_score::import::comtrade::{self, DataType};
+    let Some(dir) = reference_dir() else { return };
+    let tables = sources_tables(&std::fs::read_to_string(dir.join("SOURCES.md")).unwrap());
+    assert_eq!(tables.len(), 4, "SOURCES.md lists four pairs");
+    for (cfg, rows) in &tables {
+        let rec = comtrade::read(&dir.join(cfg)).unwrap_or_else(|e| panic!("{cfg}: {e}"));
+        assert_eq!(rec.config.analog.len(), rows.len(), "{cfg}");
+        for (i, (id, [a, b, raw0, v0, raw1, v1])) in rows.iter().enumerate() {
+            let ch = &rec.config.analog[i];
+            assert_eq!(&ch.id, id, "{cfg} channel {}", i + 1);
+            assert!(close(ch.a, *a) && close(ch.b, *b), "{cfg} {id}: a {} b {}", ch.a, ch.b);
+            let raw = &rec.raw[i];
+            assert_eq!((raw[0], raw[raw.len() - 1]), (*raw0, *raw1), "{cfg} {id} raw");
+            let v = rec.stored(i);
+            assert!(close(v[0], *v0), "{cfg} {id}: first {} vs {v0}", v[0]);
+            assert!(close(v[v.len() - 1], *v1), "{cfg} {id}: last {} vs {v1}", v[v.len() - 1]);
+        }
+    }
+
+    // 1. python-comtrade: 1999 BINARY, 5 samples, all timestamps 0 → time from 15360/s.
+    let r = comtrade::read(&dir.join("python-comtrade/sample_bin.cfg")).unwrap();
+    assert_eq!((r.config.rev_year, r.config.data_type, r.time_s.len()), (1999, DataType::Binary, 5));
+    assert!(close(r.time_s[4], 0.000_260_416_666_666_666_66));
+    assert_eq!(r.config.digital.len(), 16);
+    assert!(r.digital.iter().all(|d| d.iter().all(|&x| x == 0)));
+
+    // 2. keating: 1999 ASCII, CRLF, empty skew and timestamp fields, trailing 0x1A.
+    let r = comtrade::read(&dir.join("ieeecomtrade/keating_1999.CFG")).unwrap();
+    assert_eq!((r.config.rev_year, r.config.data_type, r.time_s.len()), (1999, DataType::Ascii, 2048));
+    assert!(close(r.time_s[2047], 0.066_661_794_546_774_86), "{}", r.time_s[2047]);
+    assert!(r.timestamps.iter().all(Option::is_none));
+    let row = |k: usize| r.raw.iter().map(|c| c[k]).collect::<Vec<_>>();
+    assert_eq!(row(0), [1571.0, -7576.0, 10201.0, -1735.0, 1905.0, -4321.0, 2575.0, 14.0]);
+    assert_eq!(row(2047), [1632.0, -9075.0, 11467.0, -1734.0, 1838.0, -4322.0, 2633.0, 15.0]);
+
+    // 3. SEL-311L: 1991 (no rev year, no timemult), a frequency channel and a trip bit.
+    let r = comtrade::read(&dir.join("COMTRADE.jl/1991-ascii-sel.cfg")).unwrap();
+    assert_eq!((r.config.rev_year, r.config.data_type, r.time_s.len()), (1991, DataType::Ascii, 480));
+    assert_eq!(r.config.station, "FID=SEL-311L-R157-V0-Z009004-D20060929");
+    assert_eq!((r.config.digital.len(), r.config.timemult), (592, 1.0));
+    assert!(close(r.time_s[479], 479.0 / 960.0));
+    assert_eq!(r.timestamps[479], Some(498_958.0));
+    let freq = r.stored(r.analog_index("FREQ").unwrap());
+    let (lo, hi) = freq.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+    assert!(close(lo, 60.033_966_65) && close(hi, 60.043_995), "{lo} {hi}");
+    let trp = &r.digital[r.digital_index("TRP").unwrap()];
+    assert!(trp[..63].iter().all(|&x| x == 0) && trp[63..].iter().all(|&x| x == 1));
+    assert_eq!(trp.iter().map(|&x| usize::from(x)).sum::<usize>(), 417);
+    assert_eq!(r.timestamps[63], Some(65_625.0));
+    assert!(r.digital[r.digital_index("EN").unwrap()].iter().all(|&x| x == 1));
+    assert_eq!(r.digital.iter().filter(|d| d.contains(&1)).count(), 87);
+
+    // 4. Wisp: 2013 BINARY32, padded fields, digital numbers from 38, samples from 0.
+    let r = comtrade::read(&dir.join("Wisp.Comtrade/5.cfg")).unwrap();
+    assert_eq!((r.config.rev_year, r.config.data_type, r.time_s.len()), (2013, DataType::Binary32, 202));
+    assert_eq!((r.config.digital.len(), r.config.digital[0].index), (300, 38));
+    assert_eq!((r.sample_numbers[0], r.sample_numbers[201]), (0, 201));
+    assert!(close(r.time_s[201], 0.1005) && r.timestamps[201] == Some(100_500.0));
+    let op = &r.digital[r.digital_index("Operate").unwrap()];
+    assert_eq!(op.iter().position(|&x| x == 1), Some(17));
+    for id in ["Power_Failure", "Operate", "Relay_fix_com_off", "RBLOCK2HARM1.Str.phsA"] {
+        let d = &r.digital[r.digital_index(id).unwrap()];
+        assert_eq!((d[0], d[201]), (0, 1), "{id}");
+    }
+    assert_eq!(r.digital.iter().filter(|d| d.contains(&1)).count(), 10);
+}
+
+#[test]
+fn real_sel_frequency_channel_reaches_the_scorer_and_a_missing_power_channel_is_named() {
+    let Some(dir) = reference_dir() else { return };
+    let cfg = dir.join("COMTRADE.jl/1991-ascii-sel.cfg");
+    let tmp = tempdir();
+    // A 60 Hz unit file: SOURCES.md notes that no freely licensed file has a power channel, so
+    // `score` must say so, naming the file and listing the channels it has.
+    let unit = tmp.path().join("u60.toml");
+    std::fs::write(&unit, VS_UNIT.replace("nominal_frequency_hz = 50.0", "nominal_frequency_hz = 60.0")).unwrap();
+    let (code, _, err, _) = score(
+        &["--trace", cfg.to_str().unwrap(), "--unit", unit.to_str().unwrap(), "--columns", "frequency=FREQ"],
+        &tmp.path().join("o"),
+    );
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("1991-ascii-sel.cfg") && err.contains("no analog channel `power_mw`") && err.contains("FREQ"),
+        "{err}"
+    );
+    // VDC standing in for a power channel: its unit `V` is refused unless stated; stated, the
+    // real 60 Hz FREQ channel reaches event detection, which finds no RoCoF event in half a
+    // second of 60.03–60.04 Hz: exit 2 with that reason.
+    let base =
+        ["--trace", cfg.to_str().unwrap(), "--unit", unit.to_str().unwrap(), "--columns", "frequency=FREQ,power=VDC"];
+    let (code, _, err, _) = score(&base, &tmp.path().join("o2"));
+    assert_eq!(code, 2);
+    assert!(err.contains("channel `VDC` has unit `V`") && err.contains("--units power=UNIT"), "{err}");
+    let mut stated = base.to_vec();
+    stated.extend(["--units", "power=MW"]);
+    let (code, _, err, _) = score(&stated, &tmp.path().join("o3"));
+    assert_eq!(code, 2);
+    assert!(err.contains("1991-ascii-sel.cfg") && err.contains("no RoCoF event of at least 0.12 Hz/s"), "{err}");
+}
+
+#[test]
+fn bad_comtrade_input_exits_2_naming_file_and_line_or_record() {
+    let dir = tempdir();
+    let s = synthetic(50.0, false, 1);
+    let bin_cfg = write_comtrade(dir.path(), "b", &s, 50.0, Spec { rev: 1999, ty: "BINARY", stamps: true });
+    let asc_cfg = write_comtrade(dir.path(), "a", &s, 50.0, Spec { rev: 2013, ty: "ASCII", stamps: true });
+    let cols = ["--columns", "frequency=F,power=P,speed=N"];
+
+    // Truncated binary .dat: the last record cut in half.
+    let dat = dir.path().join("b.dat");
+    let bytes = std::fs::read(&dat).unwrap();
+    let rec = 8 + 3 * 2 + 2;
+    std::fs::write(&dat, &bytes[..bytes.len() - rec / 2]).unwrap();
+    expect_exit_2(dir.path(), &dat, &cols, &["record 301 at byte 4800 has only 8 bytes", "truncated"]);
+    // A whole record missing: fewer samples than the .cfg announces.
+    std::fs::write(&dat, &bytes[..bytes.len() - rec]).unwrap();
+    expect_exit_2(dir.path(), &dat, &cols, &["truncated: 300 samples", "announces 301", "b.cfg` line"]);
+
+    // Truncated ASCII .dat: the last lines missing.
+    let adat = dir.path().join("a.dat");
+    let text = std::fs::read_to_string(&adat).unwrap();
+    let cut = text.lines().take(200).collect::<Vec<_>>().join("\n") + "\n";
+    std::fs::write(&adat, cut).unwrap();
+    expect_exit_2(dir.path(), &adat, &cols, &["truncated: 200 samples", "last complete one is line 200"]);
+
+    // A .cfg whose channel count disagrees with the data (2 analog declared, 3 recorded).
+    std::fs::write(&adat, &text).unwrap();
+    let cfg = std::fs::read_to_string(&asc_cfg).unwrap();
+    let lines: Vec<&str> = cfg.lines().collect();
+    let mut fewer = vec![lines[0], "3,2A,1D"];
+    fewer.extend(&lines[2..4]);
+    fewer.extend(&lines[5..]);
+    std::fs::write(&asc_cfg, fewer.join("\n")).unwrap();
+    expect_exit_2(
+        dir.path(),
+        &adat,
+        &["--columns", "frequency=F,power=P,speed=none"],
+        &["line 1: 6 fields", "need 5", "do not match"],
+    );
+    // The same in binary: the record size no longer divides the file.
+    let bcfg = std::fs::read_to_string(&bin_cfg).unwrap();
+    let bl: Vec<&str> = bcfg.lines().collect();
+    let mut fewer = vec![bl[0], "3,2A,1D"];
+    fewer.extend(&bl[2..4]);
+    fewer.extend(&bl[5..]);
+    std::fs::write(&bin_cfg, fewer.join("\n")).unwrap();
+    std::fs::write(&dat, &bytes).unwrap();
+    expect_exit_2(
+        dir.path(),
+        &bin_cfg,
+        &["--columns", "frequency=F,power=P,speed=none"],
+        &["344 samples", "announces 301", "records of 14 bytes", "channel counts do not match"],
+    );
+    // A channel count that does not add up, in the .cfg itself.
+    std::fs::write(&bin_cfg, bcfg.replacen("4,3A,1D", "5,3A,1D", 1)).unwrap();
+    expect_exit_2(dir.path(), &bin_cfg, &cols, &["line 2: 5 channels is not 3 analog + 1 digital"]);
 }
