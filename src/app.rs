@@ -230,8 +230,8 @@ fn score_windows(
         return Err(Error::Scoring {
             context: format!("`{}`", a.trace.display()),
             message: format!(
-                "no RoCoF event of at least {} Hz/s ({} pu/s) in the frequency; give the test's --profile or a \
-                 lower --min-rocof-pu",
+                "no RoCoF event of at least {:.4} Hz/s ({} pu/s) in the frequency; give the test's --profile or \
+                 a lower --min-rocof-pu",
                 a.min_rocof_pu * unit.nominal_frequency_hz,
                 a.min_rocof_pu
             ),

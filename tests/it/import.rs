@@ -756,7 +756,7 @@ fn real_sel_frequency_channel_reaches_the_scorer_and_a_missing_power_channel_is_
     stated.extend(["--units", "power=MW"]);
     let (code, _, err, _) = score(&stated, &tmp.path().join("o3"));
     assert_eq!(code, 2);
-    assert!(err.contains("1991-ascii-sel.cfg") && err.contains("no RoCoF event of at least 0.12 Hz/s"), "{err}");
+    assert!(err.contains("1991-ascii-sel.cfg") && err.contains("no RoCoF event of at least 0.1200 Hz/s"), "{err}");
 }
 
 #[test]
