@@ -95,6 +95,7 @@ pub fn score_trace(
         pass: verdicts.iter().all(|v| v.pass),
         windows: scores,
         verdicts,
+        data_quality: None,
     })
 }
 

@@ -66,6 +66,7 @@ mod tests {
             pass: true,
             windows: vec![w],
             verdicts: vec![],
+            data_quality: None,
         }
     }
 

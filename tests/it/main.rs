@@ -4,5 +4,6 @@
 mod cli;
 mod common;
 mod fixed_speed;
+mod import;
 mod invariants;
 mod island;

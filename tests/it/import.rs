@@ -1,0 +1,818 @@
+//! `score` on measured traces: synthetic recordings with a known truth (CSV and COMTRADE, with
+//! and without recorder noise, at 10, 50 and 1000 samples/s), the simulate → score round trip,
+//! the real COMTRADE recordings of ../shared/reference/comtrade, and bad input.
+
+use assert_cmd::Command;
+use serde_json::Value;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn bundled(rel: &str) -> PathBuf {
+    root().join("test-profiles").join(rel)
+}
+
+fn bin() -> Command {
+    Command::cargo_bin("inertia-score").unwrap()
+}
+
+/// Runs `score` and returns (exit code, stdout, stderr, scores.json when written).
+fn score(args: &[&str], out: &Path) -> (i32, String, String, Option<Value>) {
+    let o = bin().arg("score").args(args).arg("--out").arg(out).output().unwrap();
+    let scores = std::fs::read_to_string(out.join("scores.json")).ok().map(|s| serde_json::from_str(&s).unwrap());
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        scores,
+    )
+}
+
+/// Deterministic Gaussian noise (xorshift64* and Box–Muller): no flaky tests.
+pub struct Noise(u64);
+
+impl Noise {
+    pub fn new(seed: u64) -> Self {
+        Self(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    pub fn gauss(&mut self) -> f64 {
+        let (u, v) = (self.uniform(), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// A synthetic unit response with a known truth.
+//
+// Unit: the variable-speed test unit below (400 MW, 50 Hz, declared τ = K_d = 8 s, speed set
+// point 365 rpm, steady 350–381, transient 340–391 rpm). Event: the rocof-2hz-1s profile,
+// 50 Hz → 48 Hz over [1, 2] s and back over [2, 3] s. Response: the unit delivers
+// τ_true·(−df/dt)/f₀·P_n through a pure delay d and a first-order lag T:
+//   ΔP(t) = Σ_k c_k·A·g(t − t_k),  g(s) = 1 − exp(−(s − d)/T) for s ≥ d, else 0,
+// with steps c = (+1, −2, +1) at t_k = (1, 2, 3) s and A = τ_true·(2/50)·400 MW. Its exact
+// window mean uses G(s) = ∫₀ˢ g = (s − d) − T·(1 − exp(−(s − d)/T)) for s ≥ d. The rotor
+// speed dips linearly to 349.5 rpm at 2 s and returns at 3 s (model-spec V3's ν_min).
+// ---------------------------------------------------------------------------------------------
+
+pub const TAU_TRUE: f64 = 11.0;
+pub const DELAY_S: f64 = 0.1;
+pub const LAG_S: f64 = 0.2;
+pub const P0_MW: f64 = 280.0;
+pub const RATED_MW: f64 = 400.0;
+pub const F0: f64 = 50.0;
+pub const DECLARED_TAU: f64 = 8.0;
+pub const SPEED_MIN: f64 = 349.5;
+const STEPS: [(f64, f64); 3] = [(1.0, 1.0), (2.0, -2.0), (3.0, 1.0)];
+
+pub const VS_UNIT: &str = r#"
+id = "vs-test"
+name = "Variable-speed test unit for measured-trace scoring"
+technology = "variable-speed"
+mode = "turbine"
+rated_power_mw = 400.0
+nominal_frequency_hz = 50.0
+tau_m_s = 7.9
+rated_speed_rpm = 375.0
+initial_power_mw = 280.0
+[speed]
+setpoint_rpm = 365.0
+steady_range_rpm = [350.0, 381.0]
+transient_range_rpm = [340.0, 391.0]
+[controller]
+kd_s = 8.0
+tau_d_s = 0.1
+"#;
+
+fn amplitude() -> f64 {
+    TAU_TRUE * 2.0 / F0 * RATED_MW
+}
+
+fn g(s: f64) -> f64 {
+    if s < DELAY_S {
+        0.0
+    } else {
+        1.0 - (-(s - DELAY_S) / LAG_S).exp()
+    }
+}
+
+fn big_g(s: f64) -> f64 {
+    if s < DELAY_S {
+        0.0
+    } else {
+        (s - DELAY_S) - LAG_S * (1.0 - (-(s - DELAY_S) / LAG_S).exp())
+    }
+}
+
+fn true_dp(t: f64) -> f64 {
+    STEPS.iter().map(|&(tk, c)| c * amplitude() * g(t - tk)).sum()
+}
+
+/// Exact τ_eff over [a, b] with the window's RoCoF `r` Hz/s.
+pub fn true_tau_eff(a: f64, b: f64, r: f64) -> f64 {
+    let mean: f64 =
+        STEPS.iter().map(|&(tk, c)| c * amplitude() * (big_g(b - tk) - big_g(a - tk))).sum::<f64>() / (b - a);
+    (mean / RATED_MW) / (-r / F0)
+}
+
+/// Exact response time of the first window: ΔP reaches 90 % of the declared-τ prediction.
+pub fn true_response_s() -> f64 {
+    let target = 0.9 * DECLARED_TAU * 2.0 / F0 * RATED_MW;
+    DELAY_S - LAG_S * (1.0 - target / amplitude()).ln()
+}
+
+pub struct Synthetic {
+    pub t: Vec<f64>,
+    pub f: Vec<f64>,
+    pub p: Vec<f64>,
+    pub n: Vec<f64>,
+}
+
+/// The synthetic recording at `fs` samples/s over 6 s; with `noise`, 5 mHz frequency noise and
+/// 1 % power noise (σ = 1 % of the pre-event power), Gaussian, seeded.
+pub fn synthetic(fs: f64, noise: bool, seed: u64) -> Synthetic {
+    let mut rng = Noise::new(seed);
+    let samples = (6.0 * fs).round() as usize;
+    let t: Vec<f64> = (0..=samples).map(|i| i as f64 / fs).collect();
+    let (sf, sp) = if noise { (0.005, 0.01 * P0_MW) } else { (0.0, 0.0) };
+    let mut f = Vec::with_capacity(t.len());
+    let mut p = Vec::with_capacity(t.len());
+    let mut n = Vec::with_capacity(t.len());
+    for &x in &t {
+        let dev = -2.0 * (1.0 - (x - 2.0).abs()).max(0.0);
+        f.push(F0 + dev + sf * rng.gauss());
+        p.push(P0_MW + true_dp(x) + sp * rng.gauss());
+        n.push(365.0 - (365.0 - SPEED_MIN) * (1.0 - (x - 2.0).abs()).max(0.0));
+    }
+    Synthetic { t, f, p, n }
+}
+
+pub fn write_csv(path: &Path, s: &Synthetic) {
+    let mut text = String::from("time_s,frequency_hz,power_mw,speed_rpm\n");
+    for i in 0..s.t.len() {
+        let _ = writeln!(text, "{},{},{},{}", s.t[i], s.f[i], s.p[i], s.n[i]);
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+fn num(v: &Value) -> Option<f64> {
+    v.as_f64()
+}
+
+fn tempdir() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+/// Checks one scored synthetic trace against the truth; returns the first window's τ_eff error.
+fn check_truth(sc: &Value, fs: f64, noise: bool) -> f64 {
+    let case = &sc["cases"][0];
+    let w = case["windows"].as_array().unwrap();
+    assert_eq!(w.len(), 2, "{fs}/s: {w:?}");
+    let mut err0 = 0.0;
+    for (i, win) in w.iter().enumerate() {
+        let (a, b) = (num(&win["start_s"]).unwrap(), num(&win["end_s"]).unwrap());
+        let r = num(&win["rocof_hz_per_s"]).unwrap();
+        // The truth over the window as scored, with the RoCoF the scorer measured.
+        let tau = num(&win["tau_eff_s"]).unwrap();
+        let truth = true_tau_eff(a, b, r);
+        let rel = (tau - truth) / truth;
+        // The trapezoid rule on samples h apart misses ≈ h²/12 × (jump of dΔP/dt) of the integral
+        // at each response kink: the exact-sampling limit, negligible at 50/s, but at 10/s on
+        // the reversal window (kink of 2A/T at 2.1 s against a mean ΔP of only 0.41 A) it is
+        // itself 2 %. The tolerance is 2 % plus that bound.
+        let kinks: f64 =
+            STEPS.iter().filter(|&&(tk, _)| tk + DELAY_S > a && tk + DELAY_S < b).map(|&(_, c)| c.abs()).sum();
+        let h = 1.0 / fs;
+        let mean_dp = truth * (-r / F0) * RATED_MW;
+        let discretisation = h * h / 12.0 * kinks * amplitude() / LAG_S / (b - a) / mean_dp.abs();
+        // The first window (the one the grid codes score) is held to the plain 2 % at every rate.
+        let tol = if i == 0 { 0.02 } else { 0.02 + discretisation };
+        assert!(
+            rel.abs() < tol,
+            "{fs}/s noise {noise} window {i}: τ_eff {tau} vs truth {truth} ({:.2} %)",
+            100.0 * rel
+        );
+        // And against the nominal window [1, 2] / [2, 3] at exactly ∓2 Hz/s.
+        let nominal = true_tau_eff(1.0 + i as f64, 2.0 + i as f64, if i == 0 { -2.0 } else { 2.0 });
+        let rel_nominal = (tau - nominal) / nominal;
+        assert!(rel_nominal.abs() < tol, "{fs}/s noise {noise} window {i}: τ_eff {tau} vs {nominal}");
+        if i == 0 {
+            err0 = rel_nominal;
+        }
+    }
+    let w0 = &w[0];
+    let rt = &w0["response_time_s"];
+    if fs >= 20.0 {
+        let got = num(rt).unwrap_or_else(|| panic!("{fs}/s: response time null: {w0}"));
+        let want = true_response_s();
+        // First sample at or after the true crossing: within one sample period, late.
+        if noise {
+            // 1 % noise (σ = 2.8 MW) on a ΔP rising at A/T·e^{−(t−d)/T} ≈ 310 MW/s at the crossing
+            // moves the first sample above 90 % by about σ/slope ≈ 9 ms: allow three of those on
+            // top of the one-sample quantisation.
+            let tol = 1.0 / fs + 3.0 * 0.01 * P0_MW / 310.0;
+            assert!((got - want).abs() <= tol + 1e-9, "{fs}/s: {got} vs {want}");
+        } else {
+            assert!(got >= want - 1e-9 && got - want <= 1.0 / fs + 1e-9, "{fs}/s: {got} vs {want}");
+        }
+    } else {
+        assert!(rt.is_null(), "{fs}/s: {w0}");
+        let notes = w0["notes"].as_array().unwrap();
+        assert!(notes.iter().any(|n| n.as_str().unwrap().contains("samples/s")), "{notes:?}");
+        let checks = case["data_quality"]["checks"].as_array().unwrap();
+        let rate = checks.iter().find(|c| c["check"] == "sample rate").unwrap();
+        assert_eq!(rate["status"], "warn");
+    }
+    // X-Val: model-spec V3 (ν_min 349.5 rpm ⇒ 103 % of the steady and 63 % of the transient margin).
+    assert!((num(&w0["speed_min_rpm"]).unwrap() - SPEED_MIN).abs() < 1e-9);
+    assert!((num(&w0["speed_margin_use_steady"]).unwrap() - 1.0326).abs() < 1e-3);
+    assert!((num(&w0["speed_margin_use_transient"]).unwrap() - 0.6284).abs() < 1e-3);
+    err0
+}
+
+fn vs_unit(dir: &Path) -> PathBuf {
+    let p = dir.join("vs-test.toml");
+    std::fs::write(&p, VS_UNIT).unwrap();
+    p
+}
+
+#[test]
+fn csv_synthetic_truth_is_recovered_at_50_and_1000_per_s_with_detected_windows() {
+    let dir = tempdir();
+    let unit = vs_unit(dir.path());
+    for fs in [50.0, 1000.0] {
+        for noise in [false, true] {
+            let s = synthetic(fs, noise, 42);
+            let csv = dir.path().join(format!("syn-{fs}-{noise}.csv"));
+            write_csv(&csv, &s);
+            let out = dir.path().join(format!("out-{fs}-{noise}"));
+            let (code, stdout, stderr, sc) =
+                score(&["--trace", csv.to_str().unwrap(), "--unit", unit.to_str().unwrap()], &out);
+            assert!(code == 0 || code == 1, "{stdout}{stderr}");
+            let sc = sc.unwrap();
+            let q = &sc["cases"][0]["data_quality"];
+            assert_eq!(q["windows_from"], "detected");
+            // Detected windows within a few samples of the profile's [1, 2] and [2, 3] s.
+            let w = sc["cases"][0]["windows"].as_array().unwrap();
+            for (win, (a, b)) in w.iter().zip([(1.0, 2.0), (2.0, 3.0)]) {
+                let tol = if noise { 3.0 } else { 0.0 } / fs + 1e-9;
+                assert!((num(&win["start_s"]).unwrap() - a).abs() <= tol, "{fs} {noise}: {win}");
+                assert!((num(&win["end_s"]).unwrap() - b).abs() <= tol, "{fs} {noise}: {win}");
+            }
+            check_truth(&sc, fs, noise);
+        }
+    }
+}
+
+#[test]
+fn csv_synthetic_truth_at_10_per_s_with_the_profile() {
+    let dir = tempdir();
+    let unit = vs_unit(dir.path());
+    let profile = bundled("profiles/rocof-2hz-1s.toml");
+    let s = synthetic(10.0, false, 1);
+    let csv = dir.path().join("syn10.csv");
+    write_csv(&csv, &s);
+    let args =
+        ["--trace", csv.to_str().unwrap(), "--unit", unit.to_str().unwrap(), "--profile", profile.to_str().unwrap()];
+    let (code, _, _, sc) = score(&args, &dir.path().join("o"));
+    // No response time can be shown at 10 samples/s, and a null fails its verdict.
+    assert_eq!(code, 1);
+    check_truth(&sc.unwrap(), 10.0, false);
+    // Without a profile the ramps are still found, on their exact samples.
+    let (_, _, _, sc) = score(&args[..4], &dir.path().join("o2"));
+    let w = &sc.unwrap()["cases"][0]["windows"];
+    assert_eq!((num(&w[0]["start_s"]), num(&w[0]["end_s"])), (Some(1.0), Some(2.0)));
+    assert_eq!((num(&w[1]["start_s"]), num(&w[1]["end_s"])), (Some(2.0), Some(3.0)));
+}
+
+/// With 1 % power noise at 10 samples/s the τ_eff of one recording scatters by
+/// σ ≈ 1.1 %: trapezoid weights over 11 window samples and 6 baseline samples give
+/// σ_ΔP = σ_P·√(0.095 + 0.18) = 0.52·2.8 MW = 1.47 MW on a mean ΔP of 137 MW. The 2 % bound of
+/// one recording is thus a 1.8σ event; the test checks the estimator over 32 seeded recordings
+/// instead: unbiased, with the predicted scatter, and none beyond 4σ.
+#[test]
+fn noisy_10_per_s_tau_eff_is_unbiased_with_the_predicted_scatter() {
+    use inertia_metrics::{score_window, window::baseline, Window, WindowKind};
+    let dir = tempdir();
+    let unit = inertia_score::config::UnitFile::load(&vs_unit(dir.path())).unwrap();
+    let decl = inertia_score::runner::declaration(&unit, None);
+    let w = Window { kind: WindowKind::Ramp, start_s: 1.0, end_s: 2.0 };
+    let truth = true_tau_eff(1.0, 2.0, -2.0);
+    let mut errs = Vec::new();
+    for seed in 0..32 {
+        let s = synthetic(10.0, true, 1000 + seed);
+        let tr = inertia_metrics::Trace::new(s.t, s.f, s.p).unwrap();
+        let b = baseline(&tr, &[w]).unwrap();
+        let tau = score_window(&tr, &decl, &b, &w).tau_eff_s.unwrap();
+        errs.push((tau - truth) / truth);
+    }
+    let n = errs.len() as f64;
+    let mean = errs.iter().sum::<f64>() / n;
+    let sd = (errs.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let sigma = 0.011;
+    assert!(mean.abs() < 3.0 * sigma / n.sqrt() + 0.006, "bias {mean}");
+    assert!(sd > 0.5 * sigma && sd < 1.5 * sigma, "scatter {sd}");
+    assert!(errs.iter().all(|e| e.abs() < 4.0 * sigma), "{errs:?}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// simulate → score gives the metrics of run.
+// ---------------------------------------------------------------------------------------------
+
+/// The bundled fixed-speed unit on rocof-2hz-1s: `simulate` writes trace.csv with Rust's
+/// shortest round-trip formatting, `score` reads back the same doubles, and with the profile's
+/// windows every metric and verdict must equal `run`'s exactly (tolerance 0: same trace, same
+/// windows, same code). Without the profile, the detected windows must be the profile's own
+/// (the frequency is exactly piecewise linear on a 1 ms grid that steps onto the breakpoints),
+/// so the numbers are again identical.
+#[test]
+fn simulate_then_score_gives_the_metrics_of_run() {
+    let dir = tempdir();
+    let unit = bundled("units/frades2-fixed-speed.toml");
+    let profile = bundled("profiles/rocof-2hz-1s.toml");
+    let trace = dir.path().join("sim.csv");
+    bin()
+        .args(["simulate", "--unit"])
+        .arg(&unit)
+        .arg("--profile")
+        .arg(&profile)
+        .arg("--out")
+        .arg(&trace)
+        .assert()
+        .code(0);
+    let run_out = dir.path().join("run");
+    bin().arg("run").arg(bundled("suites/frades2-paper.toml")).arg("--out").arg(&run_out).assert().code(0);
+    let run: Value = serde_json::from_str(&std::fs::read_to_string(run_out.join("scores.json")).unwrap()).unwrap();
+    let want = run["cases"].as_array().unwrap().iter().find(|c| c["profile"] == "rocof-2hz-1s").unwrap().clone();
+
+    let t = trace.to_str().unwrap();
+    let (u, p) = (unit.to_str().unwrap(), profile.to_str().unwrap());
+    let (code, _, _, sc) = score(&["--trace", t, "--unit", u, "--profile", p], &dir.path().join("s1"));
+    assert_eq!(code, 0);
+    let got = &sc.unwrap()["cases"][0];
+    assert_eq!(got["id"], want["id"]);
+    assert_eq!(got["windows"], want["windows"]);
+    assert_eq!(got["verdicts"], want["verdicts"]);
+    assert_eq!(got["data_quality"]["windows_from"], "profile rocof-2hz-1s");
+
+    let (code, _, _, sc) = score(&["--trace", t, "--unit", u], &dir.path().join("s2"));
+    assert_eq!(code, 0);
+    let got = &sc.unwrap()["cases"][0];
+    assert_eq!(got["windows"], want["windows"]);
+    assert_eq!(got["verdicts"], want["verdicts"]);
+    let ev = got["data_quality"]["events"].as_array().unwrap();
+    assert_eq!(ev.len(), 2);
+    assert!((num(&ev[0]["rocof_500ms_hz_per_s"]).unwrap() + 2.0).abs() < 1e-9);
+
+    // Deterministic: the same command twice gives byte-identical scores.json.
+    let again = dir.path().join("s3");
+    score(&["--trace", t, "--unit", u], &again);
+    assert_eq!(
+        std::fs::read(dir.path().join("s2/scores.json")).unwrap(),
+        std::fs::read(again.join("scores.json")).unwrap()
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bad input: exit 2, the file and the line named, no report left behind.
+// ---------------------------------------------------------------------------------------------
+
+fn expect_exit_2(dir: &Path, trace: &Path, extra: &[&str], needles: &[&str]) {
+    let unit = bundled("units/frades2-fixed-speed.toml");
+    let out = dir.join(format!("out-{}", trace.file_name().unwrap().to_string_lossy()));
+    let mut args = vec!["--trace", trace.to_str().unwrap(), "--unit", unit.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let (code, stdout, stderr, sc) = score(&args, &out);
+    assert_eq!(code, 2, "{stdout}{stderr}");
+    assert!(sc.is_none() && !out.exists(), "no report for bad input");
+    assert!(stderr.contains(&format!("`{}`", trace.display())), "file not named: {stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "`{n}` not in: {stderr}");
+    }
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
+fn bad_csv_input_exits_2_naming_file_and_line() {
+    let dir = tempdir();
+    let w = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let good_rows = "0,50,280\n0.5,50,280\n1,50,280\n";
+    let p = w("missing.csv", &format!("time_s,frequency_hz\n{good_rows}"));
+    expect_exit_2(dir.path(), &p, &[], &["line 1", "no column `power_mw`"]);
+    let p = w("cell.csv", "time_s,frequency_hz,power_mw\n0,50,280\n0.5,50,2x80\n1,50,280\n");
+    expect_exit_2(dir.path(), &p, &[], &["line 3", "column `power_mw`", "`2x80` is not a number"]);
+    let p = w("back.csv", "time_s,frequency_hz,power_mw\n0,50,280\n0.5,50,280\n0.4,50,280\n1,50,280\n");
+    expect_exit_2(dir.path(), &p, &[], &["line 4", "time goes backwards: 0.4 s after 0.5 s on line 3"]);
+    let p = w("nan.csv", "time_s,frequency_hz,power_mw\n0,50,280\n0.5,NaN,280\n1,50,280\n");
+    expect_exit_2(dir.path(), &p, &[], &["line 3", "frequency (`frequency_hz`) is NaN"]);
+    let p = w("pu.csv", "time_s,frequency_hz,power_mw\n0,1,280\n0.5,1,280\n1,1,280\n");
+    expect_exit_2(dir.path(), &p, &[], &["line 2", "far from the unit's nominal 50 Hz"]);
+    // Recording starts 0.2 s before the profile's first window: ΔP has no reference.
+    let rows = (8..=30).fold(String::new(), |mut s, i| {
+        let _ = writeln!(s, "{},50,280", f64::from(i) / 10.0);
+        s
+    });
+    let p = w("short.csv", &format!("time_s,frequency_hz,power_mw\n{rows}"));
+    let profile = bundled("profiles/rocof-2hz-1s.toml");
+    expect_exit_2(dir.path(), &p, &["--profile", profile.to_str().unwrap()], &["too few pre-event samples"]);
+    let p = w("mapped.csv", "t;f;p\n0;50;280\n");
+    expect_exit_2(dir.path(), &p, &["--columns", "time=t,frequency=f,power=P"], &["no column `P`", "t, f, p"]);
+}
+
+#[test]
+fn csv_options_semicolon_decimal_comma_per_unit_and_mapping() {
+    // The synthetic 50/s truth written as a European export: `;`, decimal commas, pu values,
+    // other column names. It must score exactly like the plain CSV.
+    let dir = tempdir();
+    let unit = vs_unit(dir.path());
+    let s = synthetic(50.0, false, 1);
+    let plain = dir.path().join("plain.csv");
+    write_csv(&plain, &s);
+    let mut text = String::from("Zeit;f_pu;P_pu;n_pu;Kommentar\n");
+    for i in 0..s.t.len() {
+        let row = format!("{};{};{};{};ok\n", s.t[i], s.f[i] / F0, s.p[i] / RATED_MW, s.n[i] / 375.0);
+        text.push_str(&row.replace('.', ","));
+    }
+    let euro = dir.path().join("euro.csv");
+    std::fs::write(&euro, text).unwrap();
+    let u = unit.to_str().unwrap();
+    let (_, _, _, a) = score(&["--trace", plain.to_str().unwrap(), "--unit", u], &dir.path().join("a"));
+    let (code, out, err, b) = score(
+        &[
+            "--trace",
+            euro.to_str().unwrap(),
+            "--unit",
+            u,
+            "--columns",
+            "time=Zeit,frequency=f_pu,power=P_pu,speed=n_pu",
+            "--units",
+            "frequency=pu,power=pu,speed=pu",
+            "--decimal-comma",
+        ],
+        &dir.path().join("b"),
+    );
+    assert!(code < 2, "{out}{err}");
+    let (a, b) = (a.unwrap(), b.unwrap());
+    for (wa, wb) in
+        a["cases"][0]["windows"].as_array().unwrap().iter().zip(b["cases"][0]["windows"].as_array().unwrap())
+    {
+        for m in ["rocof_hz_per_s", "tau_eff_s", "mean_dp_mw", "speed_min_rpm"] {
+            let (x, y) = (num(&wa[m]).unwrap(), num(&wb[m]).unwrap());
+            // pu → physical multiplies by the base again: a few ulps at most.
+            assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{m}: {x} vs {y}");
+        }
+    }
+    let checks = b["cases"][0]["data_quality"]["checks"].as_array().unwrap();
+    assert!(checks.iter().any(|c| c["detail"].as_str().unwrap().contains("`Kommentar` is not numeric")));
+}
+
+// ---------------------------------------------------------------------------------------------
+// COMTRADE: a small writer for the synthetic truth, in every data type and revision.
+// ---------------------------------------------------------------------------------------------
+
+#[derive(Clone, Copy)]
+pub struct Spec {
+    pub rev: u16,
+    /// ASCII, BINARY, BINARY32 or FLOAT32.
+    pub ty: &'static str,
+    /// Write timestamps (else zeros / empty fields: time must come from the rate).
+    pub stamps: bool,
+}
+
+/// Channels F (Hz), P and N (rpm). P is written in kW (revision 1991, no P/S fields) or in MW as
+/// secondary values of a 2000:1 ratio (1999, 2013), so unit and side conversion are exercised.
+/// Integer types use `value = a·raw + b` with a resolution far below the noise.
+pub fn write_comtrade(dir: &Path, name: &str, s: &Synthetic, fs: f64, spec: Spec) -> PathBuf {
+    let n = s.t.len();
+    let ps = spec.rev >= 1999;
+    let (p_unit, p_scale) = if ps { ("MW", 1.0 / 2000.0) } else { ("kW", 1000.0) };
+    // (id, unit, a, b, values as stored)
+    let chans: Vec<(&str, &str, f64, f64, Vec<f64>)> = vec![
+        ("F", "Hz", 1e-4, 50.0, s.f.clone()),
+        ("P", p_unit, 0.02 * p_scale, 300.0 * p_scale, s.p.iter().map(|v| v * p_scale).collect()),
+        ("N", "rpm", 1e-3, 365.0, s.n.clone()),
+    ];
+    let float = spec.ty == "FLOAT32";
+    let mut cfg = String::new();
+    let _ = writeln!(
+        cfg,
+        "synthetic,inertia-score-tests{}",
+        if spec.rev == 1991 { String::new() } else { format!(",{}", spec.rev) }
+    );
+    let _ = writeln!(cfg, "4,3A,1D");
+    for (i, (id, unit, a, b, _)) in chans.iter().enumerate() {
+        let (a, b) = if float { (1.0, 0.0) } else { (*a, *b) };
+        if ps {
+            let side = if *id == "P" { "2000,1,S" } else { "1,1,P" };
+            let _ = writeln!(cfg, "{},{id},,,{unit},{a},{b},,-32767,32767,{side}", i + 1);
+        } else {
+            let _ = writeln!(cfg, "{},{id},,,{unit},{a},{b},0,-32767,32767", i + 1);
+        }
+    }
+    let _ = writeln!(cfg, "{}", if ps { "1,TRIG,,,0" } else { "1,TRIG,0" });
+    let _ = writeln!(cfg, "50\n1\n{fs},{n}\n01/01/2024,00:00:00.000000\n01/01/2024,00:00:01.000000\n{}", spec.ty);
+    if spec.rev >= 1999 {
+        let _ = writeln!(cfg, "1");
+    }
+    if spec.rev == 2013 {
+        let _ = writeln!(cfg, "0,0\n0,0");
+    }
+    let cfg_path = dir.join(format!("{name}.cfg"));
+    std::fs::write(&cfg_path, cfg).unwrap();
+    let raw = |c: &(&str, &str, f64, f64, Vec<f64>), k: usize| ((c.4[k] - c.3) / c.2).round();
+    let ts = |k: usize| if spec.stamps { (s.t[k] * 1e6).round() as u32 } else { 0 };
+    let trig = |k: usize| u16::from(s.t[k] >= 1.0);
+    let mut dat = Vec::new();
+    for k in 0..n {
+        if spec.ty == "ASCII" {
+            let stamp = if spec.stamps { ts(k).to_string() } else { String::new() };
+            let vals: Vec<String> = chans.iter().map(|c| format!("{}", raw(c, k) as i64)).collect();
+            let _ = writeln!(text_sink(&mut dat), "{},{stamp},{},{}", k + 1, vals.join(","), trig(k));
+        } else {
+            dat.extend_from_slice(&(k as u32 + 1).to_le_bytes());
+            dat.extend_from_slice(&ts(k).to_le_bytes());
+            for c in &chans {
+                match spec.ty {
+                    "BINARY" => dat.extend_from_slice(&(raw(c, k) as i16).to_le_bytes()),
+                    "BINARY32" => dat.extend_from_slice(&(raw(c, k) as i32).to_le_bytes()),
+                    "FLOAT32" => dat.extend_from_slice(&(c.4[k] as f32).to_le_bytes()),
+                    other => panic!("{other}"),
+                }
+            }
+            dat.extend_from_slice(&trig(k).to_le_bytes());
+        }
+    }
+    std::fs::write(dir.join(format!("{name}.dat")), dat).unwrap();
+    cfg_path
+}
+
+/// A `fmt::Write` view of a byte buffer.
+fn text_sink(buf: &mut Vec<u8>) -> impl std::fmt::Write + '_ {
+    struct Sink<'a>(&'a mut Vec<u8>);
+    impl std::fmt::Write for Sink<'_> {
+        fn write_str(&mut self, s: &str) -> std::fmt::Result {
+            self.0.extend_from_slice(s.as_bytes());
+            Ok(())
+        }
+    }
+    Sink(buf)
+}
+
+#[test]
+fn comtrade_synthetic_truth_in_every_type_rate_and_revision() {
+    let dir = tempdir();
+    let unit = vs_unit(dir.path());
+    let profile = bundled("profiles/rocof-2hz-1s.toml");
+    let cases = [
+        (10.0, Spec { rev: 1991, ty: "ASCII", stamps: true }),
+        (50.0, Spec { rev: 1999, ty: "BINARY", stamps: false }),
+        (50.0, Spec { rev: 1999, ty: "ASCII", stamps: false }),
+        (1000.0, Spec { rev: 2013, ty: "BINARY32", stamps: true }),
+        (1000.0, Spec { rev: 2013, ty: "FLOAT32", stamps: false }),
+    ];
+    for (fs, spec) in cases {
+        for noise in [false, true] {
+            let s = synthetic(fs, noise, 7);
+            let name = format!("syn-{}-{}-{fs}-{noise}", spec.rev, spec.ty);
+            let cfg = write_comtrade(dir.path(), &name, &s, fs, spec);
+            let mut args = vec![
+                "--trace",
+                cfg.to_str().unwrap(),
+                "--unit",
+                unit.to_str().unwrap(),
+                "--columns",
+                "frequency=F,power=P,speed=N",
+            ];
+            if fs < 20.0 {
+                args.extend(["--profile", profile.to_str().unwrap()]);
+            }
+            let (code, out, err, sc) = score(&args, &dir.path().join(format!("out-{name}")));
+            assert!(code < 2, "{name}: {out}{err}");
+            let sc = sc.unwrap();
+            let q = &sc["cases"][0]["data_quality"];
+            assert_eq!(q["format"], format!("comtrade-{}-{}", spec.rev, spec.ty.to_ascii_lowercase()));
+            assert_eq!(num(&q["sample_rate_hz"]).map(|r| (r - fs).abs() < 1e-6 * fs), Some(true), "{q}");
+            check_truth(&sc, fs, noise);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The real recordings of ../shared/reference/comtrade (third-party, MIT; read from there, never
+// copied): every channel's a, b and first/last raw and scaled value as SOURCES.md lists them,
+// plus the time base and the digital facts it states.
+// ---------------------------------------------------------------------------------------------
+
+// The skip notice is the one thing a test prints on purpose.
+#[allow(clippy::print_stdout)]
+fn reference_dir() -> Option<PathBuf> {
+    // Workspace root = CARGO_MANIFEST_DIR; the shared folder sits beside it.
+    let d = root().join("../shared/reference/comtrade");
+    if d.join("SOURCES.md").is_file() {
+        Some(d)
+    } else {
+        println!("skipped: {} is absent (the real COMTRADE samples live outside the repository)", d.display());
+        None
+    }
+}
+
+/// The channel tables of SOURCES.md: pair (`folder/file.cfg`) → rows of
+/// (id, a, b, first raw, first scaled, last raw, last scaled).
+type ChannelRow = (String, [f64; 6]);
+
+fn sources_tables(text: &str) -> Vec<(String, Vec<ChannelRow>)> {
+    let mut out: Vec<(String, Vec<ChannelRow>)> = Vec::new();
+    for line in text.lines() {
+        if let Some(rest) = line.strip_prefix("## ") {
+            if let Some(cfg) = rest.split('`').nth(1) {
+                out.push((cfg.to_owned(), Vec::new()));
+            }
+            continue;
+        }
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if cells.len() != 11 || cells[1].parse::<usize>().is_err() {
+            continue;
+        }
+        let v: Vec<f64> = [4, 5, 6, 7, 8, 9].iter().map(|&i| cells[i].parse().unwrap()).collect();
+        if let Some(last) = out.last_mut() {
+            last.1.push((cells[2].trim_matches('`').to_owned(), [v[0], v[1], v[2], v[3], v[4], v[5]]));
+        }
+    }
+    out
+}
+
+fn close(got: f64, want: f64) -> bool {
+    (got - want).abs() <= 1e-9 * want.abs().max(1e-300) || (want == 0.0 && got.abs() < 1e-12)
+}
+
+#[test]
+fn real_comtrade_samples_import_with_the_documented_values() {
+    use inertia_score::import::comtrade::{self, DataType};
+    let Some(dir) = reference_dir() else { return };
+    let tables = sources_tables(&std::fs::read_to_string(dir.join("SOURCES.md")).unwrap());
+    assert_eq!(tables.len(), 4, "SOURCES.md lists four pairs");
+    for (cfg, rows) in &tables {
+        let rec = comtrade::read(&dir.join(cfg)).unwrap_or_else(|e| panic!("{cfg}: {e}"));
+        assert_eq!(rec.config.analog.len(), rows.len(), "{cfg}");
+        for (i, (id, [a, b, raw0, v0, raw1, v1])) in rows.iter().enumerate() {
+            let ch = &rec.config.analog[i];
+            assert_eq!(&ch.id, id, "{cfg} channel {}", i + 1);
+            assert!(close(ch.a, *a) && close(ch.b, *b), "{cfg} {id}: a {} b {}", ch.a, ch.b);
+            let raw = &rec.raw[i];
+            assert_eq!((raw[0], raw[raw.len() - 1]), (*raw0, *raw1), "{cfg} {id} raw");
+            let v = rec.stored(i);
+            assert!(close(v[0], *v0), "{cfg} {id}: first {} vs {v0}", v[0]);
+            assert!(close(v[v.len() - 1], *v1), "{cfg} {id}: last {} vs {v1}", v[v.len() - 1]);
+        }
+    }
+
+    // 1. python-comtrade: 1999 BINARY, 5 samples, all timestamps 0 → time from 15360/s.
+    let r = comtrade::read(&dir.join("python-comtrade/sample_bin.cfg")).unwrap();
+    assert_eq!((r.config.rev_year, r.config.data_type, r.time_s.len()), (1999, DataType::Binary, 5));
+    assert!(close(r.time_s[4], 0.000_260_416_666_666_666_66));
+    assert_eq!(r.config.digital.len(), 16);
+    assert!(r.digital.iter().all(|d| d.iter().all(|&x| x == 0)));
+
+    // 2. keating: 1999 ASCII, CRLF, empty skew and timestamp fields, trailing 0x1A.
+    let r = comtrade::read(&dir.join("ieeecomtrade/keating_1999.CFG")).unwrap();
+    assert_eq!((r.config.rev_year, r.config.data_type, r.time_s.len()), (1999, DataType::Ascii, 2048));
+    assert!(close(r.time_s[2047], 0.066_661_794_546_774_86), "{}", r.time_s[2047]);
+    assert!(r.timestamps.iter().all(Option::is_none));
+    let row = |k: usize| r.raw.iter().map(|c| c[k]).collect::<Vec<_>>();
+    assert_eq!(row(0), [1571.0, -7576.0, 10201.0, -1735.0, 1905.0, -4321.0, 2575.0, 14.0]);
+    assert_eq!(row(2047), [1632.0, -9075.0, 11467.0, -1734.0, 1838.0, -4322.0, 2633.0, 15.0]);
+
+    // 3. SEL-311L: 1991 (no rev year, no timemult), a frequency channel and a trip bit.
+    let r = comtrade::read(&dir.join("COMTRADE.jl/1991-ascii-sel.cfg")).unwrap();
+    assert_eq!((r.config.rev_year, r.config.data_type, r.time_s.len()), (1991, DataType::Ascii, 480));
+    assert_eq!(r.config.station, "FID=SEL-311L-R157-V0-Z009004-D20060929");
+    assert_eq!((r.config.digital.len(), r.config.timemult), (592, 1.0));
+    assert!(close(r.time_s[479], 479.0 / 960.0));
+    assert_eq!(r.timestamps[479], Some(498_958.0));
+    let freq = r.stored(r.analog_index("FREQ").unwrap());
+    let (lo, hi) = freq.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+    assert!(close(lo, 60.033_966_65) && close(hi, 60.043_995), "{lo} {hi}");
+    let trp = &r.digital[r.digital_index("TRP").unwrap()];
+    assert!(trp[..63].iter().all(|&x| x == 0) && trp[63..].iter().all(|&x| x == 1));
+    assert_eq!(trp.iter().map(|&x| usize::from(x)).sum::<usize>(), 417);
+    assert_eq!(r.timestamps[63], Some(65_625.0));
+    assert!(r.digital[r.digital_index("EN").unwrap()].iter().all(|&x| x == 1));
+    assert_eq!(r.digital.iter().filter(|d| d.contains(&1)).count(), 87);
+
+    // 4. Wisp: 2013 BINARY32, padded fields, digital numbers from 38, samples from 0.
+    let r = comtrade::read(&dir.join("Wisp.Comtrade/5.cfg")).unwrap();
+    assert_eq!((r.config.rev_year, r.config.data_type, r.time_s.len()), (2013, DataType::Binary32, 202));
+    assert_eq!((r.config.digital.len(), r.config.digital[0].index), (300, 38));
+    assert_eq!((r.sample_numbers[0], r.sample_numbers[201]), (0, 201));
+    assert!(close(r.time_s[201], 0.1005) && r.timestamps[201] == Some(100_500.0));
+    let op = &r.digital[r.digital_index("Operate").unwrap()];
+    assert_eq!(op.iter().position(|&x| x == 1), Some(17));
+    for id in ["Power_Failure", "Operate", "Relay_fix_com_off", "RBLOCK2HARM1.Str.phsA"] {
+        let d = &r.digital[r.digital_index(id).unwrap()];
+        assert_eq!((d[0], d[201]), (0, 1), "{id}");
+    }
+    assert_eq!(r.digital.iter().filter(|d| d.contains(&1)).count(), 10);
+}
+
+#[test]
+fn real_sel_frequency_channel_reaches_the_scorer_and_a_missing_power_channel_is_named() {
+    let Some(dir) = reference_dir() else { return };
+    let cfg = dir.join("COMTRADE.jl/1991-ascii-sel.cfg");
+    let tmp = tempdir();
+    // A 60 Hz unit file: SOURCES.md notes that no freely licensed file has a power channel, so
+    // `score` must say so, naming the file and listing the channels it has.
+    let unit = tmp.path().join("u60.toml");
+    std::fs::write(&unit, VS_UNIT.replace("nominal_frequency_hz = 50.0", "nominal_frequency_hz = 60.0")).unwrap();
+    let (code, _, err, _) = score(
+        &["--trace", cfg.to_str().unwrap(), "--unit", unit.to_str().unwrap(), "--columns", "frequency=FREQ"],
+        &tmp.path().join("o"),
+    );
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("1991-ascii-sel.cfg") && err.contains("no analog channel `power_mw`") && err.contains("FREQ"),
+        "{err}"
+    );
+    // VDC standing in for a power channel: its unit `V` is refused unless stated; stated, the
+    // real 60 Hz FREQ channel reaches event detection, which finds no RoCoF event in half a
+    // second of 60.03–60.04 Hz: exit 2 with that reason.
+    let base =
+        ["--trace", cfg.to_str().unwrap(), "--unit", unit.to_str().unwrap(), "--columns", "frequency=FREQ,power=VDC"];
+    let (code, _, err, _) = score(&base, &tmp.path().join("o2"));
+    assert_eq!(code, 2);
+    assert!(err.contains("channel `VDC` has unit `V`") && err.contains("--units power=UNIT"), "{err}");
+    let mut stated = base.to_vec();
+    stated.extend(["--units", "power=MW"]);
+    let (code, _, err, _) = score(&stated, &tmp.path().join("o3"));
+    assert_eq!(code, 2);
+    assert!(err.contains("1991-ascii-sel.cfg") && err.contains("no RoCoF event of at least 0.1200 Hz/s"), "{err}");
+}
+
+#[test]
+fn bad_comtrade_input_exits_2_naming_file_and_line_or_record() {
+    let dir = tempdir();
+    let s = synthetic(50.0, false, 1);
+    let bin_cfg = write_comtrade(dir.path(), "b", &s, 50.0, Spec { rev: 1999, ty: "BINARY", stamps: true });
+    let asc_cfg = write_comtrade(dir.path(), "a", &s, 50.0, Spec { rev: 2013, ty: "ASCII", stamps: true });
+    let cols = ["--columns", "frequency=F,power=P,speed=N"];
+
+    // Truncated binary .dat: the last record cut in half.
+    let dat = dir.path().join("b.dat");
+    let bytes = std::fs::read(&dat).unwrap();
+    let rec = 8 + 3 * 2 + 2;
+    std::fs::write(&dat, &bytes[..bytes.len() - rec / 2]).unwrap();
+    expect_exit_2(dir.path(), &dat, &cols, &["record 301 at byte 4800 has only 8 bytes", "truncated"]);
+    // A whole record missing: fewer samples than the .cfg announces.
+    std::fs::write(&dat, &bytes[..bytes.len() - rec]).unwrap();
+    expect_exit_2(dir.path(), &dat, &cols, &["truncated: 300 samples", "announces 301", "b.cfg` line"]);
+
+    // Truncated ASCII .dat: the last lines missing.
+    let adat = dir.path().join("a.dat");
+    let text = std::fs::read_to_string(&adat).unwrap();
+    let cut = text.lines().take(200).collect::<Vec<_>>().join("\n") + "\n";
+    std::fs::write(&adat, cut).unwrap();
+    expect_exit_2(dir.path(), &adat, &cols, &["truncated: 200 samples", "last complete one is line 200"]);
+
+    // A .cfg whose channel count disagrees with the data (2 analog declared, 3 recorded).
+    std::fs::write(&adat, &text).unwrap();
+    let cfg = std::fs::read_to_string(&asc_cfg).unwrap();
+    let lines: Vec<&str> = cfg.lines().collect();
+    let mut fewer = vec![lines[0], "3,2A,1D"];
+    fewer.extend(&lines[2..4]);
+    fewer.extend(&lines[5..]);
+    std::fs::write(&asc_cfg, fewer.join("\n")).unwrap();
+    expect_exit_2(
+        dir.path(),
+        &adat,
+        &["--columns", "frequency=F,power=P,speed=none"],
+        &["line 1: 6 fields", "need 5", "do not match"],
+    );
+    // The same in binary: the record size no longer divides the file.
+    let bcfg = std::fs::read_to_string(&bin_cfg).unwrap();
+    let bl: Vec<&str> = bcfg.lines().collect();
+    let mut fewer = vec![bl[0], "3,2A,1D"];
+    fewer.extend(&bl[2..4]);
+    fewer.extend(&bl[5..]);
+    std::fs::write(&bin_cfg, fewer.join("\n")).unwrap();
+    std::fs::write(&dat, &bytes).unwrap();
+    expect_exit_2(
+        dir.path(),
+        &bin_cfg,
+        &["--columns", "frequency=F,power=P,speed=none"],
+        &["344 samples", "announces 301", "records of 14 bytes", "channel counts do not match"],
+    );
+    // A channel count that does not add up, in the .cfg itself.
+    std::fs::write(&bin_cfg, bcfg.replacen("4,3A,1D", "5,3A,1D", 1)).unwrap();
+    expect_exit_2(dir.path(), &bin_cfg, &cols, &["line 2: 5 channels is not 3 analog + 1 digital"]);
+}
