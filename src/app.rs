@@ -39,6 +39,9 @@ pub fn execute(cmd: Command) -> Result<Outcome> {
         }
         Command::Simulate { unit, profile, out, step } => simulate_cmd(&unit, &profile, out.as_deref(), step),
         Command::Run { suite, out } => run_cmd(&suite, out),
+        Command::Check { baseline, scores, tolerances, junit, markdown } => {
+            check_cmd(&baseline, &scores, tolerances.as_deref(), junit.as_deref(), markdown.as_deref())
+        }
     }
 }
 
@@ -179,4 +182,27 @@ pub fn summary(run: &SuiteRun) -> String {
         if failed == 0 { String::new() } else { format!("; {failed} fail") }
     );
     s
+}
+
+fn check_cmd(
+    baseline: &Path,
+    scores: &Path,
+    tolerances: Option<&Path>,
+    junit: Option<&Path>,
+    markdown: Option<&Path>,
+) -> Result<Outcome> {
+    let tol = tolerances.map(crate::check::load_tolerances).transpose()?.unwrap_or_default();
+    let base = crate::check::load_scorecard(baseline)?;
+    let new = crate::check::load_scorecard(scores)?;
+    let report = crate::check::compare(&base, &new, &tol, baseline, scores);
+    for (path, text) in [(junit, crate::check::to_junit(&report)), (markdown, crate::check::to_markdown(&report))] {
+        if let Some(path) = path {
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.to_owned(), source })?;
+            }
+            report::write_atomic(path, text.as_bytes())?;
+        }
+    }
+    let status = if report.regressed() { Status::Fail } else { Status::Pass };
+    Ok(Outcome::text(crate::check::to_text(&report), status))
 }

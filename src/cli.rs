@@ -57,4 +57,22 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
+    /// Compare a scorecard with a baseline; exit 1 when a score regressed.
+    Check {
+        /// The committed baseline scores.json.
+        #[arg(long, value_name = "BASE.json")]
+        baseline: PathBuf,
+        /// The new scores.json.
+        #[arg(value_name = "SCORES.json")]
+        scores: PathBuf,
+        /// A TOML file with a [tolerances] table (a suite file, or one holding only that table).
+        #[arg(long, value_name = "FILE.toml")]
+        tolerances: Option<PathBuf>,
+        /// Also write the comparison as JUnit XML.
+        #[arg(long, value_name = "FILE.xml")]
+        junit: Option<PathBuf>,
+        /// Also write a Markdown summary (pull-request comment, CI job summary).
+        #[arg(long, value_name = "FILE.md")]
+        markdown: Option<PathBuf>,
+    },
 }

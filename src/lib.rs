@@ -6,6 +6,7 @@
 //! traces → scorecards, using the `inertia-metrics` crate) → `report` (files). See ARCHITECTURE.md.
 
 pub mod app;
+pub mod check;
 pub mod cli;
 pub mod config;
 pub mod error;

@@ -288,12 +288,16 @@ mod tests {
             .collect();
         let p: Vec<f64> =
             t.iter().map(|&ti| 280.0 + if ti > 1.0 && ti <= 2.0 { tau * 2.0 / 50.0 * 400.0 } else { 0.0 }).collect();
-        let n: Vec<f64> = t
-            .iter()
-            .map(
-                |&ti| if ti < 1.0 || ti > 3.0 { 365.0 } else { 365.0 - (365.0 - speed_min) * (1.0 - (ti - 2.0).abs()) },
-            )
-            .collect();
+        let n: Vec<f64> =
+            t.iter()
+                .map(|&ti| {
+                    if (1.0..=3.0).contains(&ti) {
+                        365.0 - (365.0 - speed_min) * (1.0 - (ti - 2.0).abs())
+                    } else {
+                        365.0
+                    }
+                })
+                .collect();
         Trace::new(t, f, p).unwrap().with_speed(n).unwrap()
     }
 

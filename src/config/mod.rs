@@ -27,7 +27,7 @@ pub(crate) fn read_toml<T: DeserializeOwned>(path: &Path, kind: &'static str) ->
 }
 
 /// Turns collected problems into an error naming the file.
-pub(crate) fn check(path: &Path, kind: &'static str, problems: Vec<Problem>) -> Result<()> {
+pub fn check(path: &Path, kind: &'static str, problems: Vec<Problem>) -> Result<()> {
     if problems.is_empty() {
         Ok(())
     } else {

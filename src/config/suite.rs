@@ -17,6 +17,9 @@ pub struct SuiteFile {
     pub case: Vec<CaseSpec>,
     #[serde(default)]
     pub thresholds: Thresholds,
+    /// Per-metric tolerances of `check` against a baseline (defaults in `check::RULES`).
+    #[serde(default)]
+    pub tolerances: crate::check::Tolerances,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -73,6 +76,9 @@ impl SuiteFile {
         }
         for (key, reason) in self.thresholds.problems() {
             c.push(format!("thresholds.{key}"), reason);
+        }
+        for (key, reason) in self.tolerances.problems() {
+            c.push(format!("tolerances.{key}"), reason);
         }
         c.problems
     }

@@ -1,0 +1,4 @@
+//! Benchmarks: filled in by a later commit of this branch.
+fn main() {
+    divan::main();
+}
