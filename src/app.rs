@@ -39,6 +39,35 @@ pub fn execute(cmd: Command) -> Result<Outcome> {
         }
         Command::Simulate { unit, profile, out, step } => simulate_cmd(&unit, &profile, out.as_deref(), step),
         Command::Run { suite, out } => run_cmd(&suite, out),
+        Command::Sweep {
+            unit,
+            profile,
+            params,
+            metrics,
+            heatmap,
+            heatmap_x,
+            heatmap_y,
+            heatmap_window,
+            shard,
+            threads,
+            step,
+            out,
+        } => {
+            let spec = crate::sweep::SweepSpec {
+                unit_path: unit,
+                profile_path: profile,
+                step_s: step,
+                params: params.iter().map(|p| crate::sweep::Param::parse(p)).collect::<Result<_>>()?,
+                metrics,
+                heatmap: heatmap.map(|m| (m, heatmap_x, heatmap_y, heatmap_window)),
+            };
+            sweep_cmd(&spec, shard.as_deref(), threads, &out)
+        }
+        Command::Merge { shards, out } => {
+            let merged = crate::sweep::merge(&shards)?;
+            let dir = crate::sweep::write(&out, &merged)?;
+            Ok(Outcome::text(sweep_summary(&merged, &dir), Status::Pass))
+        }
         Command::Check { baseline, scores, tolerances, junit, markdown } => {
             check_cmd(&baseline, &scores, tolerances.as_deref(), junit.as_deref(), markdown.as_deref())
         }
@@ -205,4 +234,49 @@ fn check_cmd(
     }
     let status = if report.regressed() { Status::Fail } else { Status::Pass };
     Ok(Outcome::text(crate::check::to_text(&report), status))
+}
+
+fn sweep_summary(out: &crate::sweep::SweepOutput, dir: &Path) -> String {
+    let m = &out.manifest;
+    let mut s = format!(
+        "sweep of {} on {}: {} grid points{}, {} scored, {} invalid\n",
+        m.unit.display(),
+        m.profile.display(),
+        m.points,
+        m.shard.map_or_else(String::new, |sh| format!(" (shard {}/{})", sh.index, sh.count)),
+        out.valid,
+        out.invalid
+    );
+    let _ = writeln!(s, "results: {}", dir.display());
+    s
+}
+
+fn sweep_cmd(
+    spec: &crate::sweep::SweepSpec,
+    shard: Option<&str>,
+    threads: Option<usize>,
+    out: &Path,
+) -> Result<Outcome> {
+    use std::io::IsTerminal as _;
+    let shard = shard.map(crate::sweep::Shard::parse).transpose()?;
+    if threads == Some(0) {
+        return Err(Error::Usage("--threads: must be 1 or more".to_owned()));
+    }
+    let total = crate::sweep::manifest_of(spec)?.points;
+    let in_shard = shard.map_or(total, |s| (0..total).filter(|&k| s.holds(k)).count());
+    // A progress bar only for a person at a terminal; CI logs get none.
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(in_shard as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points  {elapsed} (ETA {eta})")
+            .expect("a valid template"),
+    );
+    let result = crate::sweep::run(spec, shard, threads, &|| bar.inc(1));
+    bar.finish_and_clear();
+    let result = result?;
+    let dir = crate::sweep::write(out, &result)?;
+    Ok(Outcome::text(sweep_summary(&result, &dir), Status::Pass))
 }

@@ -75,4 +75,52 @@ pub enum Command {
         #[arg(long, value_name = "FILE.md")]
         markdown: Option<PathBuf>,
     },
+    /// Run one unit × profile over a grid of parameter values; write CSV (and a heat map).
+    Sweep {
+        #[arg(long, value_name = "UNIT.toml")]
+        unit: PathBuf,
+        #[arg(long, value_name = "PROFILE.toml")]
+        profile: PathBuf,
+        /// KEY=VALUES, repeatable. KEY: a dotted unit-file key (controller.kd_s,
+        /// speed.steady_range_rpm[0]), `profile.KEY`, or `rocof` (steepest ramp, Hz/s). VALUES:
+        /// a list `1,2,3` or a range `from:to:count`.
+        #[arg(long = "param", value_name = "KEY=VALUES", required = true)]
+        params: Vec<String>,
+        /// Metrics in the CSV, comma-separated (default: all).
+        #[arg(long, value_name = "METRIC,…", value_delimiter = ',')]
+        metrics: Vec<String>,
+        /// Draw a heat map of this metric over two parameters.
+        #[arg(long, value_name = "METRIC")]
+        heatmap: Option<String>,
+        /// Heat-map x axis (default: the first --param).
+        #[arg(long = "heatmap-x", value_name = "KEY")]
+        heatmap_x: Option<String>,
+        /// Heat-map y axis (default: the second --param).
+        #[arg(long = "heatmap-y", value_name = "KEY")]
+        heatmap_y: Option<String>,
+        /// Scoring window of the heat map (0 = the first).
+        #[arg(long = "heatmap-window", value_name = "N", default_value_t = 0)]
+        heatmap_window: usize,
+        /// Run only shard I of N of the grid (points with index mod N = I − 1).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Integration step, s.
+        #[arg(long, value_name = "S", default_value_t = 1e-3)]
+        step: f64,
+        /// Output folder.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Join the folders of a sharded sweep into the result of the whole sweep.
+    Merge {
+        /// The shard folders (each with sweep.json and sweep.csv), in any order.
+        #[arg(value_name = "SHARD_DIR", required = true)]
+        shards: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
 }

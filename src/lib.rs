@@ -14,5 +14,6 @@ pub mod model;
 pub mod report;
 pub mod runner;
 pub mod solver;
+pub mod sweep;
 
 pub use error::{Error, Result};

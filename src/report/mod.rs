@@ -6,6 +6,7 @@
 //! whole.
 
 pub mod csv;
+pub mod heatmap;
 pub mod json;
 
 use crate::error::{Error, Result};
@@ -25,12 +26,18 @@ impl StagedDir {
     /// Prepares to (re)write `target`. Refuses to replace an existing non-empty folder that is
     /// not a report folder (it has no scores.json), so `--out .` cannot wipe a user's files.
     pub fn new(target: &Path) -> Result<Self> {
+        Self::with_marker(target, SCORES_FILE)
+    }
+
+    /// As [`StagedDir::new`], for a folder whose finished state is marked by `marker` (e.g. a
+    /// sweep's manifest) rather than by scores.json.
+    pub fn with_marker(target: &Path, marker: &str) -> Result<Self> {
         if target.exists() {
-            let is_report = target.join(SCORES_FILE).is_file();
+            let is_report = target.join(marker).is_file();
             let empty = std::fs::read_dir(target).is_ok_and(|mut d| d.next().is_none());
             if !(is_report || empty) {
                 return Err(Error::Usage(format!(
-                    "`{}` exists and is not a report folder (no {SCORES_FILE}); choose another --out or remove it",
+                    "`{}` exists and is not a report folder (no {marker}); choose another --out or remove it",
                     target.display()
                 )));
             }

@@ -1,0 +1,254 @@
+//! `sweep` and `merge`: grids over unit and profile parameters, determinism across thread counts,
+//! shards merged back into the whole sweep byte for byte, and invalid points reported per point.
+
+use assert_cmd::Command;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn unit() -> String {
+    root().join("test-profiles/units/frades2-fixed-speed.toml").display().to_string()
+}
+
+fn profile() -> String {
+    root().join("test-profiles/profiles/rocof-2hz-1s.toml").display().to_string()
+}
+
+struct Run {
+    code: i32,
+    stdout: String,
+    stderr: String,
+}
+
+fn inertia(args: &[&str]) -> Run {
+    let out = Command::cargo_bin("inertia-score").unwrap().args(args).output().unwrap();
+    Run {
+        code: out.status.code().unwrap(),
+        stdout: String::from_utf8(out.stdout).unwrap(),
+        stderr: String::from_utf8(out.stderr).unwrap(),
+    }
+}
+
+/// A 3 × 3 grid over a unit key and the RoCoF, on a profile shortened to 4 s (a profile key).
+fn sweep(out: &Path, extra: &[&str]) -> Run {
+    let (u, p) = (unit(), profile());
+    let mut args = vec![
+        "sweep",
+        "--unit",
+        &u,
+        "--profile",
+        &p,
+        "--param",
+        "machine.damping_ratio=0.1:0.3:3",
+        "--param",
+        "rocof=0.5,1,2",
+        "--param",
+        "profile.duration_s=4",
+        "--metrics",
+        "rocof_hz_per_s,predicted_dp_mw,dp_ratio,damping_ratio",
+        "--heatmap",
+        "dp_ratio",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    inertia(&args)
+}
+
+fn read(dir: &Path, name: &str) -> Vec<u8> {
+    std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{}: {e}", dir.join(name).display()))
+}
+
+const FILES: [&str; 3] = ["sweep.csv", "sweep.json", "heatmap-dp_ratio.png"];
+
+fn records(dir: &Path) -> (csv::StringRecord, Vec<csv::StringRecord>) {
+    let bytes = read(dir, "sweep.csv");
+    let mut r = csv::Reader::from_reader(bytes.as_slice());
+    let h = r.headers().unwrap().clone();
+    (h, r.records().map(Result::unwrap).collect())
+}
+
+#[test]
+fn a_sweep_scores_every_point_and_window_and_the_parameters_take_effect() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("whole");
+    let r = sweep(&out, &["--threads", "2"]);
+    assert_eq!(r.code, 0, "{}{}", r.stdout, r.stderr);
+    // Not a terminal: no progress bar, nothing on stderr.
+    assert_eq!(r.stderr, "");
+    assert!(r.stdout.contains("9 grid points, 9 scored, 0 invalid"), "{}", r.stdout);
+    let (h, rows) = records(&out);
+    let col = |name: &str| h.iter().position(|x| x == name).unwrap();
+    assert_eq!(rows.len(), 9 * 2, "two ramp windows per point");
+    for row in &rows {
+        let num = |name: &str| row[col(name)].parse::<f64>().unwrap();
+        let rocof = num("rocof");
+        // The RoCoF parameter sets the steepest ramp; window 0 falls, window 1 rises.
+        let sign = if &row[col("window")] == "0" { -1.0 } else { 1.0 };
+        assert!((num("rocof_hz_per_s") - sign * rocof).abs() < 1e-6, "{row:?}");
+        // X-Val: paper eq. (5): ΔP = τ_m · RoCoF/f₀ · P_n = 7.9 s · rocof/50 Hz · 400 MW.
+        assert!((num("predicted_dp_mw").abs() - 7.9 * rocof / 50.0 * 400.0).abs() < 1e-6, "{row:?}");
+        // The unit key machine.damping_ratio sets ζ of the swing mode (model-spec §8.2); the
+        // Prony fit of the simulated ΔP finds it within 10 %.
+        let zeta = num("machine.damping_ratio");
+        assert!((num("damping_ratio") - zeta).abs() < 0.1 * zeta, "set {zeta}, found {}", num("damping_ratio"));
+        assert_eq!(&row[col("end_s")], if sign < 0.0 { "2" } else { "3" });
+    }
+    let manifest: serde_json::Value = serde_json::from_slice(&read(&out, "sweep.json")).unwrap();
+    assert_eq!(manifest["points"], 9);
+    assert_eq!(manifest["params"][0]["values"], serde_json::json!(["0.1", "0.2", "0.3"]));
+    let png = read(&out, "heatmap-dp_ratio.png");
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn output_is_identical_for_one_and_two_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let (one, two) = (dir.path().join("one"), dir.path().join("two"));
+    assert_eq!(sweep(&one, &["--threads", "1"]).code, 0);
+    assert_eq!(sweep(&two, &["--threads", "2"]).code, 0);
+    for f in FILES {
+        assert!(read(&one, f) == read(&two, f), "{f} differs between 1 and 2 threads");
+    }
+}
+
+#[test]
+fn merged_shards_equal_the_unsharded_sweep_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    assert_eq!(sweep(&whole, &[]).code, 0);
+    let shards: Vec<PathBuf> = (1..=4).map(|i| dir.path().join(format!("shard-{i}"))).collect();
+    let mut sizes = Vec::new();
+    // Shards in any order; 4 shards of 9 points hold 3, 2, 2, 2 points.
+    for i in [3, 1, 4, 2] {
+        let r = sweep(&shards[i - 1], &["--shard", &format!("{i}/4"), "--threads", "1"]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        assert!(!shards[i - 1].join("heatmap-dp_ratio.png").exists(), "a shard draws no partial heat map");
+        sizes.push((i, records(&shards[i - 1]).1.len() / 2));
+    }
+    sizes.sort_unstable();
+    assert_eq!(sizes, [(1, 3), (2, 2), (3, 2), (4, 2)]);
+    let merged = dir.path().join("merged");
+    let mut args = vec!["merge", "--out", merged.to_str().unwrap()];
+    let names: Vec<String> = [2, 4, 1, 3].iter().map(|i| shards[i - 1].display().to_string()).collect();
+    args.extend(names.iter().map(String::as_str));
+    let r = inertia(&args);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    for f in FILES {
+        assert!(read(&whole, f) == read(&merged, f), "{f}: merged shards differ from the whole sweep");
+    }
+}
+
+#[test]
+fn merge_refuses_a_missing_duplicated_or_foreign_shard() {
+    let dir = tempfile::tempdir().unwrap();
+    let s1 = dir.path().join("s1");
+    let s2 = dir.path().join("s2");
+    assert_eq!(sweep(&s1, &["--shard", "1/2"]).code, 0);
+    assert_eq!(sweep(&s2, &["--shard", "2/2"]).code, 0);
+    let out = dir.path().join("out");
+    let o = out.to_str().unwrap();
+    let r = inertia(&["merge", "--out", o, s1.to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("shard 2/2 is missing"), "{}", r.stderr);
+    let r = inertia(&["merge", "--out", o, s1.to_str().unwrap(), s1.to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("also given"), "{}", r.stderr);
+    // A shard of another grid.
+    let other = dir.path().join("other");
+    let (u, p) = (unit(), profile());
+    let r = inertia(&[
+        "sweep",
+        "--unit",
+        &u,
+        "--profile",
+        &p,
+        "--param",
+        "rocof=1,2",
+        "--param",
+        "profile.duration_s=4",
+        "--shard",
+        "2/2",
+        "--out",
+        other.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let r = inertia(&["merge", "--out", o, s1.to_str().unwrap(), other.to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("different sweep"), "{}", r.stderr);
+    assert!(!out.exists(), "no output folder after a refused merge");
+}
+
+#[test]
+fn invalid_points_are_reported_per_point_with_the_loaders_reasons() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let (u, p) = (unit(), profile());
+    let r = inertia(&[
+        "sweep",
+        "--unit",
+        &u,
+        "--profile",
+        &p,
+        "--param",
+        "machine.damping_ratio=-0.1,0.2",
+        "--param",
+        "initial_power_mw=280,abc",
+        "--param",
+        "profile.duration_s=4",
+        "--metrics",
+        "dp_ratio",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.contains("4 grid points, 1 scored, 3 invalid"), "{}", r.stdout);
+    let (h, rows) = records(&out);
+    let problem = h.iter().position(|x| x == "problem").unwrap();
+    let status = h.iter().position(|x| x == "status").unwrap();
+    let by_point = |k: &str| rows.iter().find(|r| &r[0] == k).unwrap();
+    assert_eq!(&by_point("0")[status], "invalid");
+    assert!(by_point("0")[problem].contains("machine.damping_ratio: must be 0 or more, got -0.1"));
+    assert!(by_point("1")[problem].contains("expected f64"), "{:?}", by_point("1"));
+    assert!(&by_point("2")[status] == "pass" || &by_point("2")[status] == "fail");
+    assert_eq!(&by_point("2")[problem], "");
+}
+
+#[test]
+fn bad_sweep_input_exits_2_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = out.to_str().unwrap();
+    let (u, p) = (unit(), profile());
+    let base = ["sweep", "--unit", u.as_str(), "--profile", p.as_str(), "--out", o];
+    let cases: [(&[&str], &str); 6] = [
+        (&["--param", "controller.kd=1,2"], "every grid point"),
+        (&["--param", "rocof=1:2"], "count"),
+        (&["--param", "rocof=1,2", "--shard", "3/2"], "--shard 3/2"),
+        (&["--param", "rocof=1,2", "--metrics", "dp_ration"], "dp_ration"),
+        (&["--param", "rocof=1,2", "--heatmap", "dp_ratio"], "two --param"),
+        (
+            &[
+                "--param",
+                "rocof=1,2",
+                "--param",
+                "tau_m_s=7,8",
+                "--param",
+                "machine.x_d_pu=1,1.1",
+                "--heatmap",
+                "dp_ratio",
+            ],
+            "fixed to one value",
+        ),
+    ];
+    for (extra, needle) in cases {
+        let mut args = base.to_vec();
+        args.extend_from_slice(extra);
+        let r = inertia(&args);
+        assert_eq!(r.code, 2, "{extra:?}: {}", r.stdout);
+        assert!(r.stderr.contains(needle), "{extra:?}: {}", r.stderr);
+        assert!(!out.exists());
+    }
+}
