@@ -1,4 +1,131 @@
-//! Benchmarks: filled in by a later commit of this branch.
+//! Throughput benchmarks: `cargo bench --bench throughput`.
+//!
+//! divan rather than criterion: one attribute per benchmark, `args` for the thread counts and an
+//! items counter that prints cases/s directly, far fewer dependencies to build on a 2-core
+//! machine (criterion pulls plotters with default features, rayon, regex, …), and its statistics
+//! (fastest/slowest/median/mean over samples) are enough for throughput figures; we do not need
+//! criterion's change detection, since regressions of *scores* are what `check` gates.
+//!
+//! Each kind of case is one function calling [`bench_case`] with a unit and a profile of
+//! test-profiles/. Cases are 10 s of simulated time at the suite's 1 ms step, the throughput
+//! target's definition (issue 7: a 10-s DFIM case in under 2 ms).
+
+use divan::counter::ItemsCount;
+use divan::Bencher;
+use inertia_metrics::Thresholds;
+use inertia_score::config::{ProfileFile, UnitFile};
+use inertia_score::model::build_case;
+use inertia_score::runner::{declaration, run_suite, score_trace, simulate_model};
+use inertia_score::sweep::{Param, SweepSpec};
+use std::path::PathBuf;
+
 fn main() {
     divan::main();
+}
+
+const STEP_S: f64 = 1e-3;
+const CASE_S: f64 = 10.0;
+
+fn profiles() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("test-profiles")
+}
+
+/// A unit and a profile, loaded once, with the profile cut to 10 s.
+struct Case {
+    unit: UnitFile,
+    profile: ProfileFile,
+}
+
+fn load(unit: &str, profile: &str) -> Case {
+    let unit = UnitFile::load(&profiles().join(unit)).expect("bundled unit loads");
+    let mut profile = ProfileFile::load(&profiles().join(profile)).expect("bundled profile loads");
+    profile.duration_s = CASE_S;
+    Case { unit, profile }
+}
+
+/// Assemble, simulate and score one case: what one point of a sweep costs.
+fn run_case(c: &Case) -> inertia_metrics::CaseScore {
+    let mut model = build_case(&c.unit, &c.profile, STEP_S).expect("bundled case builds");
+    let trace = simulate_model(model.as_mut(), &c.profile, STEP_S);
+    let decl = declaration(&c.unit, None);
+    score_trace("bench", &trace, &decl, &c.profile.id, &c.profile.windows(), &Thresholds::default())
+        .expect("bundled case scores")
+}
+
+/// Benchmarks one kind of case end to end.
+fn bench_case(b: Bencher, unit: &str, profile: &str) {
+    let c = load(unit, profile);
+    b.counter(ItemsCount::new(1_usize)).bench(|| run_case(&c));
+}
+
+#[divan::bench]
+fn case_fixed_speed(b: Bencher) {
+    bench_case(b, "units/frades2-fixed-speed.toml", "profiles/rocof-2hz-1s.toml");
+}
+
+// Add the other kinds here when their files land (one function each):
+// #[divan::bench]
+// fn case_dfim_waterway(b: Bencher) {
+//     bench_case(b, "units/<dfim unit with waterway>.toml", "profiles/rocof-2hz-1s.toml");
+// }
+// #[divan::bench]
+// fn case_islanded(b: Bencher) {
+//     bench_case(b, "units/<unit>.toml", "profiles/<island load step>.toml");
+// }
+
+/// The fixed-speed case split into its two halves, to say what bounds it.
+#[divan::bench]
+fn fixed_speed_simulate_only(b: Bencher) {
+    let c = load("units/frades2-fixed-speed.toml", "profiles/rocof-2hz-1s.toml");
+    b.bench(|| {
+        let mut model = build_case(&c.unit, &c.profile, STEP_S).expect("bundled case builds");
+        simulate_model(model.as_mut(), &c.profile, STEP_S)
+    });
+}
+
+#[divan::bench]
+fn fixed_speed_score_only(b: Bencher) {
+    let c = load("units/frades2-fixed-speed.toml", "profiles/rocof-2hz-1s.toml");
+    let mut model = build_case(&c.unit, &c.profile, STEP_S).expect("bundled case builds");
+    let trace = simulate_model(model.as_mut(), &c.profile, STEP_S);
+    let decl = declaration(&c.unit, None);
+    let windows = c.profile.windows();
+    b.bench(|| score_trace("bench", &trace, &decl, &c.profile.id, &windows, &Thresholds::default()).expect("scores"));
+}
+
+/// The whole bundled suite as `run` does it: load, simulate, score, write scores.json and the
+/// traces (no plots on this branch).
+#[divan::bench(sample_count = 20)]
+fn suite_without_plots(b: Bencher) {
+    let suite = profiles().join("suites/frades2-paper.toml");
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let out = dir.path().join("report");
+    b.bench(|| {
+        let run = run_suite(&suite).expect("bundled suite runs");
+        inertia_score::app::write_reports(&run, &out).expect("reports write")
+    });
+}
+
+// Hook for the suite with plots, once the PNG/HTML report writers are merged: the same loop as
+// `suite_without_plots` with the plot writer called after `write_reports`.
+// #[divan::bench(sample_count = 10)]
+// fn suite_with_plots(b: Bencher) { … write_reports(&run, &out); report::plots::write(&run, &out) … }
+
+/// Sweep throughput in cases/s on a rayon pool of 1 and 2 threads: 8 grid points of the
+/// fixed-speed case (4 damping ratios × 2 RoCoFs), 10 s each.
+#[divan::bench(args = [1, 2], sample_count = 10)]
+fn sweep_cases_per_second(b: Bencher, threads: usize) {
+    let spec = SweepSpec {
+        unit_path: profiles().join("units/frades2-fixed-speed.toml"),
+        profile_path: profiles().join("profiles/rocof-2hz-1s.toml"),
+        step_s: STEP_S,
+        params: ["machine.damping_ratio=0.1,0.15,0.2,0.25", "rocof=1,2", "profile.duration_s=10"]
+            .iter()
+            .map(|p| Param::parse(p).expect("valid parameter"))
+            .collect(),
+        metrics: Vec::new(),
+        heatmap: None,
+    };
+    b.counter(ItemsCount::new(8_usize))
+        .bench(|| inertia_score::sweep::run(&spec, None, Some(threads), &|| {}).expect("sweep runs"));
 }

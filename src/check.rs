@@ -218,13 +218,18 @@ impl Tolerances {
     }
 }
 
-/// Reads the `[tolerances]` table of a TOML file: a suite file, or a file holding only that table.
+/// Reads the `[tolerances]` table of a TOML file: a suite file (whose table is optional), or a
+/// file holding only that table.
 pub fn load_tolerances(path: &Path) -> Result<Tolerances> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_owned(), source })?;
     let parse = |message: String| Error::Parse { path: path.to_owned(), kind: "tolerances", message };
     let mut doc: toml::Table =
         toml::from_str(&text).map_err(|e| parse(e.to_string().trim_end().replace('\n', "\n    ")))?;
     let Some(table) = doc.remove("tolerances") else {
+        // A suite without the table uses the defaults; any other file was meant to hold it.
+        if doc.contains_key("case") {
+            return Ok(Tolerances::default());
+        }
         return Err(parse("has no [tolerances] table".to_owned()));
     };
     let tol: Tolerances =

@@ -265,6 +265,15 @@ fn tolerances_come_from_a_tolerance_file_or_a_suite_file() {
     let r = check(&baseline_path(), &new, &["--tolerances", suite_path.to_str().unwrap()]);
     assert_eq!(r.code, 0, "{}", r.stdout);
 
+    // A suite without the table: the defaults, so the slower response still regresses.
+    let plain = root().join("test-profiles/suites/frades2-paper.toml");
+    assert_eq!(check(&baseline_path(), &new, &["--tolerances", plain.to_str().unwrap()]).code, 1);
+    // Any other file without it is a mistake.
+    std::fs::write(&tol, "response_time_s = { abs = 0.1 }\n").unwrap();
+    let r = check(&baseline_path(), &new, &["--tolerances", tol.to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("tol.toml") && r.stderr.contains("no [tolerances] table"), "{}", r.stderr);
+
     std::fs::write(&tol, "[tolerances]\nresponse_time = { abs = 0.1 }\ndp_ratio = { rel = -1 }\n").unwrap();
     let r = check(&baseline_path(), &new, &["--tolerances", tol.to_str().unwrap()]);
     assert_eq!(r.code, 2);
