@@ -786,24 +786,6 @@ pub fn to_markdown(r: &Report) -> String {
     s
 }
 
-/// The direction and default tolerance of every metric, as a Markdown table (for the README).
-pub fn rules_markdown() -> String {
-    let mut s = String::from("| metric | direction | rel | abs | why |\n|---|---|---|---|---|\n");
-    for r in &RULES {
-        let d = match r.direction {
-            HigherIsBetter => "higher is better".to_owned(),
-            LowerIsBetter => "lower is better".to_owned(),
-            TowardTarget(Target::One) => "toward 1".to_owned(),
-            TowardTarget(Target::DeclaredTau) => "toward the declared τ".to_owned(),
-            TowardTarget(Target::PredictedDp) => "toward predicted_dp_mw".to_owned(),
-            TowardTarget(Target::PredictedEnergy) => "toward predicted_dp_mw × window".to_owned(),
-            TwoSided => "two-sided".to_owned(),
-        };
-        let _ = writeln!(s, "| `{}` | {d} | {} | {} | {} |", r.metric, r.tolerance.rel, r.tolerance.abs, r.why);
-    }
-    s
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
