@@ -40,6 +40,38 @@ pub fn execute(cmd: Command) -> Result<Outcome> {
         Command::Simulate { unit, profile, out, step } => simulate_cmd(&unit, &profile, out.as_deref(), step),
         Command::Run { suite, out } => run_cmd(&suite, out),
         Command::Score(args) => score_cmd(&args),
+        Command::Sweep {
+            unit,
+            profile,
+            params,
+            metrics,
+            heatmap,
+            heatmap_x,
+            heatmap_y,
+            heatmap_window,
+            shard,
+            threads,
+            step,
+            out,
+        } => {
+            let spec = crate::sweep::SweepSpec {
+                unit_path: unit,
+                profile_path: profile,
+                step_s: step,
+                params: params.iter().map(|p| crate::sweep::Param::parse(p)).collect::<Result<_>>()?,
+                metrics,
+                heatmap: heatmap.map(|m| (m, heatmap_x, heatmap_y, heatmap_window)),
+            };
+            sweep_cmd(&spec, shard.as_deref(), threads, &out)
+        }
+        Command::Merge { shards, out } => {
+            let merged = crate::sweep::merge(&shards)?;
+            let dir = crate::sweep::write(&out, &merged)?;
+            Ok(Outcome::text(sweep_summary(&merged, &dir), Status::Pass))
+        }
+        Command::Check { baseline, scores, tolerances, junit, markdown } => {
+            check_cmd(&baseline, &scores, tolerances.as_deref(), junit.as_deref(), markdown.as_deref())
+        }
     }
 }
 
@@ -335,4 +367,72 @@ fn score_cmd(a: &crate::cli::ScoreArgs) -> Result<Outcome> {
     let _ = writeln!(s, "reports: {}", written.display());
     let status = if run.scorecard.pass { Status::Pass } else { Status::Fail };
     Ok(Outcome::text(s, status))
+}
+
+fn check_cmd(
+    baseline: &Path,
+    scores: &Path,
+    tolerances: Option<&Path>,
+    junit: Option<&Path>,
+    markdown: Option<&Path>,
+) -> Result<Outcome> {
+    let tol = tolerances.map(crate::check::load_tolerances).transpose()?.unwrap_or_default();
+    let base = crate::check::load_scorecard(baseline)?;
+    let new = crate::check::load_scorecard(scores)?;
+    let report = crate::check::compare(&base, &new, &tol, baseline, scores);
+    for (path, text) in [(junit, crate::check::to_junit(&report)), (markdown, crate::check::to_markdown(&report))] {
+        if let Some(path) = path {
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.to_owned(), source })?;
+            }
+            report::write_atomic(path, text.as_bytes())?;
+        }
+    }
+    let status = if report.regressed() { Status::Fail } else { Status::Pass };
+    Ok(Outcome::text(crate::check::to_text(&report), status))
+}
+
+fn sweep_summary(out: &crate::sweep::SweepOutput, dir: &Path) -> String {
+    let m = &out.manifest;
+    let mut s = format!(
+        "sweep of {} on {}: {} grid points{}, {} scored, {} invalid\n",
+        m.unit.display(),
+        m.profile.display(),
+        m.points,
+        m.shard.map_or_else(String::new, |sh| format!(" (shard {}/{})", sh.index, sh.count)),
+        out.valid,
+        out.invalid
+    );
+    let _ = writeln!(s, "results: {}", dir.display());
+    s
+}
+
+fn sweep_cmd(
+    spec: &crate::sweep::SweepSpec,
+    shard: Option<&str>,
+    threads: Option<usize>,
+    out: &Path,
+) -> Result<Outcome> {
+    use std::io::IsTerminal as _;
+    let shard = shard.map(crate::sweep::Shard::parse).transpose()?;
+    if threads == Some(0) {
+        return Err(Error::Usage("--threads: must be 1 or more".to_owned()));
+    }
+    let total = crate::sweep::manifest_of(spec)?.points;
+    let in_shard = shard.map_or(total, |s| (0..total).filter(|&k| s.holds(k)).count());
+    // A progress bar only for a person at a terminal; CI logs get none.
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(in_shard as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points  {elapsed} (ETA {eta})")
+            .expect("a valid template"),
+    );
+    let result = crate::sweep::run(spec, shard, threads, &|| bar.inc(1));
+    bar.finish_and_clear();
+    let result = result?;
+    let dir = crate::sweep::write(out, &result)?;
+    Ok(Outcome::text(sweep_summary(&result, &dir), Status::Pass))
 }

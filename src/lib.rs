@@ -6,6 +6,7 @@
 //! traces → scorecards, using the `inertia-metrics` crate) → `report` (files). See ARCHITECTURE.md.
 
 pub mod app;
+pub mod check;
 pub mod cli;
 pub mod config;
 pub mod error;
@@ -14,5 +15,6 @@ pub mod model;
 pub mod report;
 pub mod runner;
 pub mod solver;
+pub mod sweep;
 
 pub use error::{Error, Result};

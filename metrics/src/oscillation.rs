@@ -16,15 +16,24 @@ pub struct Mode {
     pub damping_ratio: f64,
 }
 
-/// Fits the dominant mode of `y(t)` over `[a, b]`. `None` when the interval holds fewer than 16
+/// What the mode rides on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Background {
+    /// A straight line: the forced response to a frequency ramp, modelled exactly.
+    Linear,
+    /// Slow exponentials (a governor's response after a load step): the fit runs on the second
+    /// difference, which keeps the mode's poles and shrinks a background with time constant T by
+    /// (ω·T)² against a mode at ω.
+    Slow,
+}
+
+/// Fits the dominant mode of `y(t)` over `[a, b]`. `None` when the interval holds too few
 /// resampled points or the fit finds no oscillatory pair.
 ///
-/// The signal is resampled on a grid of at least 10 ms (each point the mean of the samples in
-/// its interval, which also filters recorder noise) and differenced twice before the fit. The
-/// second difference keeps the mode's poles and removes a constant or linear background exactly,
-/// and it shrinks a slow background (a governor's response, time constants ≥ 0.5 s) by
-/// (ω·T)² against a mode at ω. So the same fit holds on a ramp and after a load step.
-pub fn dominant_mode(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<Mode> {
+/// The signal is resampled on a grid of at least 10 ms (each point the mean of the samples in its
+/// interval, which also filters recorder noise) and fitted by least squares with an order-2 linear
+/// prediction plus a linear term: `x[j] = a₁x[j−1] + a₂x[j−2] + c₀ + c₁j`.
+pub fn dominant_mode(t: &[f64], y: &[f64], a: f64, b: f64, background: Background) -> Option<Mode> {
     let span = b - a;
     if !(span > 0.0) || t.len() < 4 {
         return None;
@@ -32,7 +41,7 @@ pub fn dominant_mode(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<Mode> {
     let native_dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
     let dt = native_dt.max(0.01);
     // Full-width boxes only: a truncated box at an end would shift its centroid, and on a steep
-    // signal that error would swamp the second difference.
+    // signal that error would swamp a second difference.
     let boxed = native_dt < dt;
     let n = if boxed { (span / dt).floor() as usize } else { (span / dt).floor() as usize + 1 };
     if n < 18 {
@@ -48,7 +57,10 @@ pub fn dominant_mode(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<Mode> {
             }
         })
         .collect();
-    let d2: Vec<f64> = x.windows(3).map(|w| w[2] - 2.0 * w[1] + w[0]).collect();
+    let d2: Vec<f64> = match background {
+        Background::Linear => x,
+        Background::Slow => x.windows(3).map(|w| w[2] - 2.0 * w[1] + w[0]).collect(),
+    };
     let n = d2.len();
     let scale = d2.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     if !(scale > 0.0) {
@@ -99,7 +111,12 @@ mod tests {
         let t: Vec<f64> = (0..=1000).map(|i| f64::from(i) * 1e-3).collect();
         let y: Vec<f64> =
             t.iter().map(|&ti| 126.0 + 3.0 * ti - 126.0 * (-zeta * wn * ti).exp() * (wd * ti).cos()).collect();
-        let m = dominant_mode(&t, &y, 0.0, 1.0).unwrap();
+        let y_ramp = y.clone();
+        let y: Vec<f64> = y.iter().zip(&t).map(|(v, &ti)| v + 40.0 * (-ti / 0.7).exp()).collect();
+        let exact = dominant_mode(&t, &y_ramp, 0.0, 1.0, Background::Linear).unwrap();
+        assert!((exact.natural_hz - fn_hz).abs() < 1e-6 * fn_hz, "{exact:?}");
+        assert!((exact.damping_ratio - zeta).abs() < 1e-6, "{exact:?}");
+        let m = dominant_mode(&t, &y, 0.0, 1.0, Background::Slow).unwrap();
         // The slow exponential is not in the fit's model: a small bias is the price of robustness.
         assert!((m.natural_hz - fn_hz).abs() < 0.01 * fn_hz, "{m:?}");
         assert!((m.damping_ratio - zeta).abs() < 0.01, "{m:?}");
@@ -110,6 +127,7 @@ mod tests {
     fn a_pure_exponential_has_no_mode() {
         let t: Vec<f64> = (0..=1000).map(|i| f64::from(i) * 1e-3).collect();
         let y: Vec<f64> = t.iter().map(|&ti| 1.0 - (-ti / 0.1).exp()).collect();
-        assert!(dominant_mode(&t, &y, 0.0, 1.0).is_none());
+        assert!(dominant_mode(&t, &y, 0.0, 1.0, Background::Linear).is_none());
+        assert!(dominant_mode(&t, &y, 0.0, 1.0, Background::Slow).is_none());
     }
 }

@@ -6,7 +6,7 @@
 //! profile is scored against the undisturbed operating point, not against the first response.
 
 use crate::numeric::{finite, fit_line, integrate, interpolate, mean_over, sample_range};
-use crate::oscillation::dominant_mode;
+use crate::oscillation::{dominant_mode, Background};
 use crate::predict::{eq7_fraction, linearised_dp};
 use crate::scorecard::WindowScore;
 use crate::trace::Trace;
@@ -231,7 +231,11 @@ pub fn score_window(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &
         s.energy_hydraulic_mj = finite(integrate(t, pm, w.start_s, w.end_s) - pm0 * len);
     }
     if unit.fixed_speed {
-        if let Some(mode) = dominant_mode(t, p, w.start_s, w.end_s) {
+        let background = match w.kind {
+            WindowKind::Ramp => Background::Linear,
+            WindowKind::LoadStep => Background::Slow,
+        };
+        if let Some(mode) = dominant_mode(t, p, w.start_s, w.end_s, background) {
             s.oscillation_hz = finite(mode.damped_hz);
             s.damping_ratio = finite(mode.damping_ratio);
         }
