@@ -7,6 +7,7 @@
 pub mod profile;
 pub mod suite;
 pub mod unit;
+pub mod variable_speed;
 
 use crate::error::{Error, Problem, Result};
 use serde::de::DeserializeOwned;

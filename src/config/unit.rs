@@ -2,6 +2,10 @@
 //! machine data, controller). Defaults are those of shared/design/model-spec.md; every number
 //! may be overridden in the file, and nothing here assumes a particular plant or frequency.
 
+use super::variable_speed::{
+    AfrrSection, ConverterSection, FcrSection, FfrSection, GovernorSection, MeasurementSection, PumpTurbineSection,
+    SecondUnitSection, WaterwaySection,
+};
 use super::{check, read_toml, Checker};
 use crate::error::Result;
 use serde::Deserialize;
@@ -41,6 +45,17 @@ pub struct UnitFile {
     pub speed: Option<SpeedSection>,
     pub controller: Option<ControllerSection>,
     pub machine: Option<MachineSection>,
+    // Variable-speed units only (config/variable_speed.rs); model-spec defaults when absent.
+    pub converter: Option<ConverterSection>,
+    pub governor: Option<GovernorSection>,
+    pub waterway: Option<WaterwaySection>,
+    pub pump_turbine: Option<PumpTurbineSection>,
+    pub fcr: Option<FcrSection>,
+    pub ffr: Option<FfrSection>,
+    pub afrr: Option<AfrrSection>,
+    pub measurement: Option<MeasurementSection>,
+    /// A second machine on the same waterway: the file then describes a station of two.
+    pub second_unit: Option<SecondUnitSection>,
 }
 
 /// Speed set-point and ranges of a variable-speed unit.
@@ -182,6 +197,21 @@ impl UnitFile {
                 "a fixed-speed unit has no grid-support controller: [controller] is for variable-speed units",
             );
         }
+        for (key, present) in [
+            ("converter", self.converter.is_some()),
+            ("governor", self.governor.is_some()),
+            ("waterway", self.waterway.is_some()),
+            ("pump_turbine", self.pump_turbine.is_some()),
+            ("fcr", self.fcr.is_some()),
+            ("ffr", self.ffr.is_some()),
+            ("afrr", self.afrr.is_some()),
+            ("measurement", self.measurement.is_some()),
+            ("second_unit", self.second_unit.is_some()),
+        ] {
+            if present {
+                c.push(key, format!("[{key}] belongs to the variable-speed model: not used by a fixed-speed unit"));
+            }
+        }
         if self.nominal_frequency_hz > 0.0 && self.rated_speed_rpm > 0.0 {
             let pole_pairs = 60.0 * self.nominal_frequency_hz / self.rated_speed_rpm;
             if (pole_pairs - pole_pairs.round()).abs() > 1e-6 || pole_pairs.round() < 1.0 {
@@ -266,9 +296,93 @@ impl UnitFile {
         match &self.controller {
             None => c.push("controller", "a variable-speed unit needs a [controller] section (kd_s, tau_d_s)"),
             Some(k) => {
-                c.non_negative("controller.kd_s", k.kd_s);
+                if !(k.kd_s.is_finite() && k.kd_s >= 0.0) {
+                    c.push(
+                        "controller.kd_s",
+                        format!(
+                            "the synthetic-inertia gain must be 0 (branch off) or more, got {}: a negative gain \
+                             would push the frequency further",
+                            k.kd_s
+                        ),
+                    );
+                }
                 c.positive("controller.tau_d_s", k.tau_d_s);
             }
         }
+        super::variable_speed::problems(
+            c,
+            self.rated_power_mw,
+            &self.converter(),
+            &self.governor(),
+            &self.waterway(),
+            &self.pump_turbine(),
+            &self.fcr(),
+            &self.ffr(),
+            &self.afrr(),
+            self.measurement(),
+            self.second_unit.as_ref(),
+        );
+        let range = self.converter_power_range_mw(self.mode);
+        if range[0] < range[1] && !(range[0]..=range[1]).contains(&self.initial_power_mw) {
+            c.push(
+                "initial_power_mw",
+                format!("{} MW is outside the converter's power range {range:?} MW", self.initial_power_mw),
+            );
+        }
+        if let Some(s) = self.second_unit {
+            let range = self.converter_power_range_mw(s.mode);
+            if range[0] < range[1] && !(range[0]..=range[1]).contains(&s.initial_power_mw) {
+                c.push(
+                    "second_unit.initial_power_mw",
+                    format!("{} MW is outside the converter's power range {range:?} MW", s.initial_power_mw),
+                );
+            }
+        }
+    }
+
+    pub fn converter(&self) -> ConverterSection {
+        self.converter.unwrap_or_default()
+    }
+
+    pub fn governor(&self) -> GovernorSection {
+        self.governor.unwrap_or_default()
+    }
+
+    pub fn waterway(&self) -> WaterwaySection {
+        self.waterway.unwrap_or_default()
+    }
+
+    pub fn pump_turbine(&self) -> PumpTurbineSection {
+        self.pump_turbine.unwrap_or_default()
+    }
+
+    pub fn fcr(&self) -> FcrSection {
+        self.fcr.unwrap_or_default()
+    }
+
+    pub fn ffr(&self) -> FfrSection {
+        self.ffr.unwrap_or_default()
+    }
+
+    pub fn afrr(&self) -> AfrrSection {
+        self.afrr.unwrap_or_default()
+    }
+
+    pub fn measurement(&self) -> MeasurementSection {
+        self.measurement.unwrap_or_default()
+    }
+
+    /// Number of machines the file describes (1, or 2 with `[second_unit]`).
+    pub fn unit_count(&self) -> usize {
+        1 + usize::from(self.second_unit.is_some())
+    }
+
+    /// The converter's electrical power limits for a machine in `mode`, MW (model-spec §6:
+    /// [0, 1.05·P_b] turbine, [−1.05·P_b, 0] pump, unless the file gives them).
+    pub fn converter_power_range_mw(&self, mode: Mode) -> [f64; 2] {
+        self.converter().power_range_mw.unwrap_or(match mode {
+            Mode::Turbine => [0.0, 1.05 * self.rated_power_mw],
+            Mode::Pump => [-1.05 * self.rated_power_mw, 0.0],
+        })
     }
 }

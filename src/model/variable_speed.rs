@@ -1,0 +1,456 @@
+//! The variable-speed station: one or two DFIM pump-turbine units on a shared waterway, each
+//! with its speed governor and grid-support controller (model-spec §3–§7, §10). Grid-agnostic:
+//! given the grid speed ν_g at time t it computes its derivatives and its electrical power, so
+//! the infinite bus (`model::VariableSpeedOnInfiniteBus`) and an islanded grid wrap the same
+//! component.
+//!
+//! State vector: `[u_meas, waterway (q_hr, h_u, h_l, q_tr, q_1[, q_2]), unit 1, unit 2]`, each
+//! unit `[ν, P_e, x_I, y, ν_meas, x_d, x_P]`. The RHS order follows model-spec §2.1: measurement,
+//! grid-support branches ⇒ k_ν ⇒ P_cmd, machine head and power, junction elimination, swing,
+//! governor / converter / filter derivatives. It allocates nothing and dispatches nothing
+//! dynamically. Per unit on one machine's rating; station totals are sums.
+
+use super::controls::{Afrr, Fcr, Ffr, SyntheticInertia};
+use super::dfim::Converter;
+use super::governor::Governor;
+use super::pump_turbine::{Characteristic, Parametric, PumpTurbine};
+use super::rotor;
+use super::waterway::{self, Waterway, MAX_UNITS};
+use crate::config::unit::Mode;
+use crate::config::variable_speed::CharacteristicKind;
+use crate::config::UnitFile;
+use crate::error::Problem;
+
+/// Offsets inside one unit's block of states.
+pub const NU: usize = 0;
+pub const PE: usize = 1;
+pub const XI: usize = 2;
+pub const Y: usize = 3;
+pub const NU_MEAS: usize = 4;
+pub const XD: usize = 5;
+pub const XP: usize = 6;
+const UNIT_DIM: usize = 7;
+/// Offset of the measurement state, and of the waterway block.
+const U_MEAS: usize = 0;
+const WATERWAY: usize = 1;
+
+/// One machine with its controls.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UnitModel {
+    pub mode: Mode,
+    /// Dispatch P_0, pu.
+    pub p0: f64,
+    pub tau_m_s: f64,
+    pub governor: Governor,
+    pub converter: Converter,
+    pub si: SyntheticInertia,
+    pub fcr: Fcr,
+    pub ffr: Ffr,
+    pub afrr: Afrr,
+}
+
+/// The steady operating point of one machine (model-spec §10.1–§10.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OperatingPoint {
+    pub q: f64,
+    pub nu: f64,
+    pub y: f64,
+    pub head: f64,
+}
+
+/// Everything a unit does at one state: what the trace shows.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct UnitSignals {
+    pub p_e: f64,
+    pub p_m: f64,
+    pub nu: f64,
+    pub y: f64,
+    pub head: f64,
+    pub q: f64,
+    pub dp_si: f64,
+    pub dp_fcr: f64,
+    pub dp_ffr: f64,
+    pub dp_afrr: f64,
+    pub p_cmd: f64,
+    pub k_nu: f64,
+    pub soft_limiter_active: bool,
+    pub clipped: bool,
+    pub fcr_clamped: bool,
+}
+
+/// Grid-support power below which the soft limiter is not counted as acting, pu.
+const LIMITER_ACTIVITY_FLOOR: f64 = 1e-6;
+
+/// A station of one or two variable-speed units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VariableSpeedStation {
+    n: usize,
+    units: [UnitModel; MAX_UNITS],
+    waterway: Waterway,
+    machine: PumpTurbine,
+    tau_f_s: f64,
+    x0: Vec<f64>,
+    operating_points: [OperatingPoint; MAX_UNITS],
+}
+
+impl VariableSpeedStation {
+    /// Builds the station from a validated unit file and finds its steady state. Problems are
+    /// keyed `unit.<key>` (the operating point does not exist, or lies outside the speed band).
+    pub fn from_unit(unit: &UnitFile) -> Result<Self, Vec<Problem>> {
+        let speed = unit.speed.expect("validated: variable-speed units have [speed]");
+        let ctrl = unit.controller.expect("validated: variable-speed units have [controller]");
+        let pb = unit.rated_power_mw;
+        let f0 = unit.nominal_frequency_hz;
+        let n_b = unit.rated_speed_rpm;
+        let pt_section = unit.pump_turbine();
+        let machine = match pt_section.characteristic {
+            CharacteristicKind::Parametric => PumpTurbine::Parametric(Parametric::from_section(&pt_section)),
+        };
+        let gov_section = unit.governor();
+        let mut specs = vec![(unit.mode, unit.initial_power_mw, "initial_power_mw")];
+        if let Some(s) = unit.second_unit {
+            specs.push((s.mode, s.initial_power_mw, "second_unit.initial_power_mw"));
+        }
+        let n = specs.len();
+        let waterway = Waterway::from_section(&unit.waterway(), n);
+        let nu_set = speed.setpoint_rpm / n_b;
+        let modes: Vec<Mode> = specs.iter().map(|s| s.0).collect();
+        let powers: Vec<f64> = specs.iter().map(|s| s.1 / pb).collect();
+        let points = match solve_operating_points(&waterway, &machine, &modes, &powers, nu_set) {
+            Ok(p) => p,
+            Err((i, reason)) => return Err(vec![Problem::new(format!("unit.{}", specs[i].2), reason)]),
+        };
+        let mut problems = Vec::new();
+        let [lo, hi] = speed.steady_range_rpm;
+        for (i, p) in points.iter().enumerate() {
+            let rpm = p.nu * n_b;
+            if !(lo..=hi).contains(&rpm) {
+                problems.push(Problem::new(
+                    format!("unit.{}", specs[i].2),
+                    format!(
+                        "the {} operating point at {} MW turns at {rpm:.1} rpm, outside the steady speed band \
+                         {:?} rpm",
+                        if modes[i] == Mode::Pump { "pump" } else { "turbine" },
+                        specs[i].1,
+                        speed.steady_range_rpm
+                    ),
+                ));
+            }
+            let [y_min, y_max] = gov_section.opening_range_pu;
+            if !(y_min..=y_max).contains(&p.y) {
+                problems.push(Problem::new(
+                    format!("unit.{}", specs[i].2),
+                    format!(
+                        "the operating point at {} MW needs a guide-vane opening of {:.3} pu, outside \
+                         governor.opening_range_pu {:?}",
+                        specs[i].1, p.y, gov_section.opening_range_pu
+                    ),
+                ));
+            }
+        }
+        if !problems.is_empty() {
+            return Err(problems);
+        }
+        let conv = unit.converter();
+        let build = |i: usize| {
+            let mode = modes[i];
+            let range = unit.converter_power_range_mw(mode);
+            let pump = mode == Mode::Pump;
+            UnitModel {
+                mode,
+                p0: powers[i],
+                tau_m_s: unit.tau_m_s,
+                governor: Governor::new(&gov_section, gov_section.enabled.unwrap_or(!pump), pump, points[i].nu),
+                converter: Converter {
+                    tau_c_s: conv.tau_c_s,
+                    p_min: range[0] / pb,
+                    p_max: range[1] / pb,
+                    soft_limiter: conv.soft_limiter,
+                    nu_min_ss: speed.steady_range_rpm[0] / n_b,
+                    nu_max_ss: speed.steady_range_rpm[1] / n_b,
+                    nu_min_tr: speed.transient_range_rpm[0] / n_b,
+                    nu_max_tr: speed.transient_range_rpm[1] / n_b,
+                },
+                si: SyntheticInertia { kd_s: ctrl.kd_s, tau_d_s: ctrl.tau_d_s },
+                fcr: Fcr::new(&unit.fcr(), pb, f0),
+                ffr: Ffr::new(&unit.ffr(), pb, f0),
+                afrr: Afrr::new(&unit.afrr(), pb),
+            }
+        };
+        let first = build(0);
+        let units = [first, if n > 1 { build(1) } else { first }];
+        let mut station = Self {
+            n,
+            units,
+            waterway,
+            machine,
+            tau_f_s: unit.measurement().tau_f_s,
+            x0: Vec::new(),
+            operating_points: [points[0], *points.get(1).unwrap_or(&points[0])],
+        };
+        station.x0 = station.steady_state();
+        Ok(station)
+    }
+
+    fn steady_state(&self) -> Vec<f64> {
+        let mut x = vec![0.0; self.dim()];
+        let flows: Vec<f64> = self.operating_points[..self.n].iter().map(|p| p.q).collect();
+        self.waterway.steady_state(&flows, &mut x[WATERWAY..][..self.waterway.dim()]);
+        for k in 0..self.n {
+            let b = self.base(k);
+            let p = self.operating_points[k];
+            x[b + NU] = p.nu;
+            x[b + PE] = self.units[k].p0;
+            x[b + XI] = p.y;
+            x[b + Y] = p.y;
+            x[b + NU_MEAS] = p.nu;
+        }
+        x
+    }
+
+    #[inline]
+    fn base(&self, k: usize) -> usize {
+        WATERWAY + self.waterway.dim() + UNIT_DIM * k
+    }
+
+    /// Number of machines.
+    pub fn unit_count(&self) -> usize {
+        self.n
+    }
+
+    pub fn units(&self) -> &[UnitModel] {
+        &self.units[..self.n]
+    }
+
+    pub fn waterway(&self) -> &Waterway {
+        &self.waterway
+    }
+
+    /// Steady operating points found at initialisation.
+    pub fn operating_points(&self) -> &[OperatingPoint] {
+        &self.operating_points[..self.n]
+    }
+
+    /// Offset of machine k's speed ν in the state vector.
+    pub fn speed_index(&self, k: usize) -> usize {
+        self.base(k) + NU
+    }
+
+    /// Offset of the waterway block (layout of `model::waterway`).
+    pub fn waterway_offset(&self) -> usize {
+        WATERWAY
+    }
+
+    pub fn dim(&self) -> usize {
+        WATERWAY + self.waterway.dim() + UNIT_DIM * self.n
+    }
+
+    /// The steady state at t = 0 for ν_g = 1.
+    pub fn initial_state(&self) -> Vec<f64> {
+        self.x0.clone()
+    }
+
+    /// Measured grid-frequency deviation u, pu.
+    #[inline]
+    fn measured(&self, x: &[f64], nu_g: f64) -> f64 {
+        if self.tau_f_s > 0.0 {
+            x[U_MEAS]
+        } else {
+            nu_g - 1.0
+        }
+    }
+
+    /// The controller and machine of unit k at state x.
+    #[inline]
+    fn unit_signals(&self, k: usize, t: f64, x: &[f64], u: f64) -> UnitSignals {
+        let m = &self.units[k];
+        let b = self.base(k);
+        let nu = x[b + NU];
+        let y = x[b + Y];
+        let q = x[WATERWAY + waterway::Q_UNIT + k];
+        let dp_si = m.si.power(u, x[b + XD]);
+        let dp_fcr = if m.fcr.enabled { x[b + XP] } else { 0.0 };
+        let dp_ffr = m.ffr.power(t);
+        let dp_aux = dp_si + dp_fcr + dp_ffr;
+        let dp_afrr = m.afrr.setpoint_change(t);
+        let cmd = m.converter.command(m.p0 + dp_afrr, dp_aux, nu);
+        let mp = self.machine.operate(m.mode, q, nu, y);
+        UnitSignals {
+            p_e: x[b + PE],
+            p_m: mp.power,
+            nu,
+            y,
+            head: mp.head,
+            q,
+            dp_si,
+            dp_fcr,
+            dp_ffr,
+            dp_afrr,
+            p_cmd: cmd.p_cmd,
+            k_nu: cmd.k_nu,
+            soft_limiter_active: cmd.k_nu < 1.0 && dp_aux.abs() > LIMITER_ACTIVITY_FLOOR,
+            clipped: cmd.clipped,
+            fcr_clamped: m.fcr.enabled && m.fcr.demand(u).1,
+        }
+    }
+
+    /// dx/dt at time t for grid speed ν_g.
+    #[inline]
+    pub fn derivatives(&self, t: f64, x: &[f64], nu_g: f64, dx: &mut [f64]) {
+        let u = self.measured(x, nu_g);
+        dx[U_MEAS] = if self.tau_f_s > 0.0 { (nu_g - 1.0 - x[U_MEAS]) / self.tau_f_s } else { 0.0 };
+        let mut heads = [0.0; MAX_UNITS];
+        for (k, head) in heads.iter_mut().enumerate().take(self.n) {
+            let m = &self.units[k];
+            let b = self.base(k);
+            let s = self.unit_signals(k, t, x, u);
+            *head = s.head;
+            dx[b + PE] = m.converter.rate(s.p_cmd, s.p_e);
+            dx[b + NU] = rotor::acceleration(m.tau_m_s, s.nu, s.p_m, s.p_e);
+            let g = m.governor.rates(s.nu, x[b + XI], s.y, x[b + NU_MEAS]);
+            dx[b + XI] = g.x_i;
+            dx[b + Y] = g.y;
+            dx[b + NU_MEAS] = g.nu_meas;
+            dx[b + XD] = m.si.rate(u, x[b + XD]);
+            dx[b + XP] = m.fcr.rate(u, x[b + XP]);
+        }
+        let w = self.waterway.dim();
+        self.waterway.derivatives(&x[WATERWAY..][..w], &heads, &mut dx[WATERWAY..][..w]);
+    }
+
+    /// Post-step clamps and discrete transitions (once per completed step).
+    pub fn after_step(&mut self, t: f64, x: &mut [f64], nu_g: f64) {
+        let u = self.measured(x, nu_g);
+        for k in 0..self.n {
+            let b = self.base(k);
+            x[b + Y] = self.units[k].governor.clamp_opening(x[b + Y]);
+            self.units[k].ffr.after_step(t, u);
+        }
+    }
+
+    /// Back to the state of a fresh run (FFR re-armed).
+    pub fn reset(&mut self) {
+        for m in &mut self.units {
+            m.ffr.reset();
+        }
+    }
+
+    /// Station electrical power, pu of one machine's rating.
+    #[inline]
+    pub fn electrical_power(&self, x: &[f64]) -> f64 {
+        (0..self.n).map(|k| x[self.base(k) + PE]).sum()
+    }
+
+    /// Every unit's signals at a state.
+    pub fn signals(&self, t: f64, x: &[f64], nu_g: f64, out: &mut [UnitSignals; MAX_UNITS]) {
+        let u = self.measured(x, nu_g);
+        for (k, o) in out.iter_mut().enumerate().take(self.n) {
+            *o = self.unit_signals(k, t, x, u);
+        }
+    }
+
+    /// Kinetic energy of all rotors, pu·s (× P_b for MJ).
+    pub fn kinetic_energy(&self, x: &[f64]) -> f64 {
+        (0..self.n).map(|k| rotor::kinetic_energy_pu_s(self.units[k].tau_m_s, x[self.base(k) + NU])).sum()
+    }
+
+    /// The smallest time constant that is integrated explicitly, with its unit-file key, for
+    /// the step check of model-spec §11 (τ ≥ 2h).
+    pub fn time_constants(&self) -> Vec<(&'static str, f64)> {
+        let m = &self.units[0];
+        let mut out = vec![
+            ("controller.tau_d_s", m.si.tau_d_s),
+            ("converter.tau_c_s", m.converter.tau_c_s),
+            ("governor.servo_s", m.governor.servo_s),
+        ];
+        if self.tau_f_s > 0.0 {
+            out.push(("measurement.tau_f_s", self.tau_f_s));
+        }
+        if m.governor.tau_n_s > 0.0 {
+            out.push(("governor.speed_filter_s", m.governor.tau_n_s));
+        }
+        if m.fcr.enabled {
+            out.push(("fcr.tau_s", m.fcr.tau_s));
+        }
+        out
+    }
+}
+
+/// Bisection for the root of an increasing function on [lo, hi].
+fn bisect(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> Option<f64> {
+    let (flo, fhi) = (f(lo), f(hi));
+    if !(flo <= 0.0 && fhi >= 0.0) {
+        return None;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if f(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
+/// Steady operating points of all units on the shared waterway (model-spec §10.1–§10.2): each
+/// turbine at the speed set-point with the flow that gives its power, each pump at the speed
+/// where its shaft power equals the absorbed power with the vanes at the pump opening; the net
+/// flow couples them through the shared losses and is found by fixed-point iteration.
+fn solve_operating_points(
+    ww: &Waterway,
+    machine: &PumpTurbine,
+    modes: &[Mode],
+    powers: &[f64],
+    nu_set: f64,
+) -> Result<Vec<OperatingPoint>, (usize, String)> {
+    let PumpTurbine::Parametric(pt) = machine;
+    let mut q_total = 0.0;
+    let mut points = vec![OperatingPoint { q: 0.0, nu: nu_set, y: 0.0, head: 0.0 }; modes.len()];
+    for _ in 0..100 {
+        let (_, _, avail) = ww.steady_heads(q_total);
+        for (i, (&mode, &p)) in modes.iter().zip(powers).enumerate() {
+            points[i] = match mode {
+                Mode::Turbine => {
+                    let q_max = if ww.r_b > 0.0 { (avail / ww.r_b).sqrt().min(4.0) } else { 4.0 };
+                    let power = |q: f64| {
+                        let h = avail - ww.r_b * q * q;
+                        pt.turbine_power(q, h.max(0.0).sqrt(), nu_set) - p
+                    };
+                    let q = bisect(1e-9, q_max * (1.0 - 1e-9), power).ok_or_else(|| {
+                        (i, format!("no turbine operating point delivers {p:.4} pu at the speed set-point"))
+                    })?;
+                    let head = avail - ww.r_b * q * q;
+                    OperatingPoint { q, nu: nu_set, y: pt.turbine_opening(q, head.sqrt(), nu_set), head }
+                }
+                Mode::Pump => {
+                    let y = pt.y_p;
+                    let qp_of = |nu: f64| ((pt.a0 * nu * nu - avail) / (pt.pump_a2(y) + ww.r_b)).max(0.0).sqrt();
+                    let nu = bisect(0.3, 2.0, |nu| pt.pump_shaft_power(qp_of(nu), nu) + p)
+                        .ok_or_else(|| (i, format!("no pump operating point absorbs {:.4} pu at this head", -p)))?;
+                    let qp = qp_of(nu);
+                    if qp <= 0.0 {
+                        return Err((
+                            i,
+                            format!(
+                                "at {:.4} pu absorbed the pump cannot lift the head: no flow (shut-off head too low)",
+                                -p
+                            ),
+                        ));
+                    }
+                    OperatingPoint { q: -qp, nu, y, head: pt.pump_head(qp, nu, y) }
+                }
+            };
+        }
+        let next: f64 = points.iter().map(|p| p.q).sum();
+        let done = (next - q_total).abs() <= 1e-15;
+        q_total = next;
+        if done {
+            break;
+        }
+    }
+    Ok(points)
+}
