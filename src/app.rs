@@ -169,6 +169,18 @@ pub fn summary(run: &SuiteRun) -> String {
                 if ok { "pass" } else { "FAIL" }
             );
         }
+        for e in &c.flags.speed_limit_violations {
+            let _ = writeln!(
+                s,
+                "  {}: speed-limit violation, {} {} {} rpm from {:.3} s (extreme {:.1} rpm)",
+                c.id,
+                e.signal,
+                if e.direction == inertia_metrics::flags::Direction::Below { "below" } else { "above" },
+                e.limit_rpm,
+                e.start_s,
+                e.extreme_rpm
+            );
+        }
     }
     let failed = run.scorecard.cases.iter().filter(|c| !c.pass).count();
     let _ = writeln!(

@@ -29,7 +29,9 @@ pub fn declaration(unit: &UnitFile, required_tau_s: Option<f64>) -> UnitDeclarat
     });
     UnitDeclaration {
         id: unit.id.clone(),
-        rated_power_mw: unit.rated_power_mw,
+        // A station of several machines is scored on their summed rating (its trace carries
+        // the summed power and the speed of equal kinetic energy).
+        rated_power_mw: unit.rated_power_mw * unit.unit_count() as f64,
         nominal_frequency_hz: unit.nominal_frequency_hz,
         tau_m_s: unit.tau_m_s,
         rated_speed_rpm: unit.rated_speed_rpm,
@@ -90,8 +92,10 @@ pub fn score_trace(
 ) -> std::result::Result<CaseScore, inertia_metrics::window::BaselineError> {
     let base = baseline(trace, windows)?;
     let scores: Vec<_> = windows.iter().map(|w| score_window(trace, unit, &base, w)).collect();
-    let verdicts: Vec<Verdict> =
+    let mut verdicts: Vec<Verdict> =
         scores.iter().enumerate().flat_map(|(i, w)| thresholds.window_verdicts(i, w)).collect();
+    let flags = inertia_metrics::case_flags(trace, unit);
+    verdicts.extend(thresholds.case_verdicts(&flags, unit.speed_bands.is_some()));
     Ok(CaseScore {
         id: case_id.to_owned(),
         unit: unit.id.clone(),
@@ -99,6 +103,7 @@ pub fn score_trace(
         pass: verdicts.iter().all(|v| v.pass),
         windows: scores,
         verdicts,
+        flags,
     })
 }
 

@@ -9,6 +9,7 @@
 //! so a field recording and a model run are scored by identical code. Metrics that do not
 //! apply, or that the data cannot support, are `None` (serialised as `null`), never `0` or NaN.
 
+pub mod flags;
 pub mod numeric;
 pub mod oscillation;
 pub mod predict;
@@ -17,6 +18,7 @@ pub mod trace;
 pub mod verdict;
 pub mod window;
 
+pub use flags::{case_flags, CaseFlags};
 pub use scorecard::{CaseScore, Scorecard, ToolInfo, WindowScore};
 pub use trace::{Trace, TraceError};
 pub use verdict::{Comparison, Thresholds, Verdict};

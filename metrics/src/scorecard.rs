@@ -3,6 +3,7 @@
 //! Field order is the serialisation order, so the same scores give byte-identical JSON. Every
 //! metric is an `Option<f64>`: `null` when it does not apply or the data cannot support it.
 
+use crate::flags::CaseFlags;
 use crate::verdict::Verdict;
 use crate::window::{Window, WindowKind};
 use serde::{Deserialize, Serialize};
@@ -32,6 +33,9 @@ pub struct CaseScore {
     pub pass: bool,
     pub windows: Vec<WindowScore>,
     pub verdicts: Vec<Verdict>,
+    /// Limiter activity and limit violations over the whole case (absent in older scores).
+    #[serde(default)]
+    pub flags: CaseFlags,
 }
 
 /// Metrics of one scoring window.
@@ -52,6 +56,10 @@ pub struct WindowScore {
     pub speed_max_rpm: Option<f64>,
     pub speed_margin_use_steady: Option<f64>,
     pub speed_margin_use_transient: Option<f64>,
+    /// From window start until the speed is back within ±0.5 rpm of its pre-event value for
+    /// good, s (model-spec §13 "time for ν to return"); absent in older scores.
+    #[serde(default)]
+    pub speed_settling_s: Option<f64>,
     pub energy_delivered_mj: Option<f64>,
     pub energy_rotor_mj: Option<f64>,
     pub energy_hydraulic_mj: Option<f64>,
@@ -80,6 +88,7 @@ impl WindowScore {
             speed_max_rpm: None,
             speed_margin_use_steady: None,
             speed_margin_use_transient: None,
+            speed_settling_s: None,
             energy_delivered_mj: None,
             energy_rotor_mj: None,
             energy_hydraulic_mj: None,
@@ -104,6 +113,7 @@ impl WindowScore {
             "speed_max_rpm" => self.speed_max_rpm,
             "speed_margin_use_steady" => self.speed_margin_use_steady,
             "speed_margin_use_transient" => self.speed_margin_use_transient,
+            "speed_settling_s" => self.speed_settling_s,
             "energy_delivered_mj" => self.energy_delivered_mj,
             "energy_rotor_mj" => self.energy_rotor_mj,
             "energy_hydraulic_mj" => self.energy_hydraulic_mj,
@@ -114,7 +124,7 @@ impl WindowScore {
     }
 
     /// Names of all metrics, in `scores.json` order.
-    pub const METRICS: [&'static str; 17] = [
+    pub const METRICS: [&'static str; 18] = [
         "rocof_hz_per_s",
         "mean_dp_mw",
         "predicted_dp_mw",
@@ -127,6 +137,7 @@ impl WindowScore {
         "speed_max_rpm",
         "speed_margin_use_steady",
         "speed_margin_use_transient",
+        "speed_settling_s",
         "energy_delivered_mj",
         "energy_rotor_mj",
         "energy_hydraulic_mj",

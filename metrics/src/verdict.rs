@@ -1,6 +1,7 @@
 //! Verdicts: a metric compared with a limit. Default thresholds are those of metrics.md; a suite
 //! may override each or switch it off.
 
+use crate::flags::CaseFlags;
 use crate::scorecard::WindowScore;
 use serde::{Deserialize, Serialize};
 
@@ -64,6 +65,8 @@ pub struct Thresholds {
     pub dp_ratio_max: Option<f64>,
     /// speed_margin_use_transient < this (a use ≥ 1 crosses the transient speed limit).
     pub speed_margin_use_transient: Option<f64>,
+    /// Number of speed-limit violation events allowed per case (metrics.md: none).
+    pub speed_limit_violations: Option<f64>,
 }
 
 impl Default for Thresholds {
@@ -73,6 +76,7 @@ impl Default for Thresholds {
             dp_ratio_min: Some(0.8),
             dp_ratio_max: Some(1.2),
             speed_margin_use_transient: Some(1.0),
+            speed_limit_violations: Some(0.0),
         }
     }
 }
@@ -92,6 +96,11 @@ impl Thresholds {
         positive("dp_ratio_min", self.dp_ratio_min);
         positive("dp_ratio_max", self.dp_ratio_max);
         positive("speed_margin_use_transient", self.speed_margin_use_transient);
+        if let Some(v) = self.speed_limit_violations {
+            if !(v.is_finite() && v >= 0.0) {
+                out.push(("speed_limit_violations", format!("must be 0 or more, got {v}")));
+            }
+        }
         if let (Some(lo), Some(hi)) = (self.dp_ratio_min, self.dp_ratio_max) {
             if lo > hi {
                 out.push(("dp_ratio_min", format!("{lo} is above dp_ratio_max {hi}")));
@@ -107,13 +116,16 @@ impl Thresholds {
             return out;
         }
         let i = Some(index);
-        if let Some(limit) = self.response_time_s {
+        // A unit that declares τ = 0 (synthetic inertia off) promises no response: there is no
+        // response time or ratio to hold it to, only its speed limits.
+        let declares_response = w.predicted_dp_mw != Some(0.0);
+        if let (Some(limit), true) = (self.response_time_s, declares_response) {
             out.push(Verdict::new("response_time_s", i, w.response_time_s, Comparison::AtMost, limit));
         }
-        if let Some(limit) = self.dp_ratio_min {
+        if let (Some(limit), true) = (self.dp_ratio_min, declares_response) {
             out.push(Verdict::new("dp_ratio", i, w.dp_ratio, Comparison::AtLeast, limit));
         }
-        if let Some(limit) = self.dp_ratio_max {
+        if let (Some(limit), true) = (self.dp_ratio_max, declares_response) {
             out.push(Verdict::new("dp_ratio", i, w.dp_ratio, Comparison::AtMost, limit));
         }
         if let (Some(limit), Some(_)) = (self.speed_margin_use_transient, w.speed_margin_use_steady) {
@@ -129,6 +141,18 @@ impl Thresholds {
     }
 }
 
+impl Thresholds {
+    /// Case-level verdicts: "no speed-limit violation" for units with a speed band.
+    pub fn case_verdicts(&self, flags: &CaseFlags, has_speed_band: bool) -> Vec<Verdict> {
+        let mut out = Vec::new();
+        if let (Some(limit), true) = (self.speed_limit_violations, has_speed_band) {
+            let count = flags.speed_limit_violations.len() as f64;
+            out.push(Verdict::new("speed_limit_violations", None, Some(count), Comparison::AtMost, limit));
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -139,6 +163,24 @@ mod tests {
         assert!(Verdict::new("x", None, Some(1.0), Comparison::AtMost, 1.0).pass);
         assert!(!Verdict::new("x", None, Some(1.0), Comparison::Below, 1.0).pass);
         assert!(Verdict::new("x", None, Some(0.8), Comparison::AtLeast, 0.8).pass);
+    }
+
+    #[test]
+    fn a_violation_fails_the_case_and_a_fixed_speed_unit_gets_no_such_verdict() {
+        let mut flags = CaseFlags::default();
+        let t = Thresholds::default();
+        assert!(t.case_verdicts(&flags, true)[0].pass);
+        assert!(t.case_verdicts(&flags, false).is_empty());
+        flags.speed_limit_violations.push(crate::flags::SpeedLimitEvent {
+            signal: "speed_rpm".into(),
+            direction: crate::flags::Direction::Below,
+            start_s: 2.63,
+            end_s: None,
+            limit_rpm: 340.0,
+            extreme_rpm: 300.0,
+        });
+        let v = &t.case_verdicts(&flags, true)[0];
+        assert!(!v.pass && v.value == Some(1.0) && v.window.is_none());
     }
 
     #[test]

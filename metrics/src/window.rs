@@ -18,7 +18,7 @@ pub const PRE_EVENT_S: f64 = 0.5;
 pub const RESPONSE_FRACTION: f64 = 0.9;
 /// Below this sample rate the response time cannot be resolved (issue: data quality).
 pub const MIN_RATE_FOR_RESPONSE_TIME: f64 = 20.0;
-/// Speed is "back" when within this distance of its pre-event value.
+/// Speed is "back" when within this distance of its pre-event value (and stays there).
 pub const SPEED_RETURN_BAND_RPM: f64 = 0.5;
 
 /// What the scorer needs to know about the unit, all from its file.
@@ -167,13 +167,25 @@ pub fn score_window(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &
     let pb = unit.rated_power_mw;
     let meaningful_rocof = rocof.filter(|r| r.abs() > 1e-9 * f0);
     if let (Some(r), Some(fit)) = (meaningful_rocof, fit) {
-        let predicted = -linearised_dp(unit.declared_tau_s, r, f0, pb);
+        // `+ 0.0` turns the −0 of a zero declaration into 0 (no "-0.0" in reports).
+        let predicted = -linearised_dp(unit.declared_tau_s, r, f0, pb) + 0.0;
         s.predicted_dp_mw = finite(predicted);
-        s.predicted_dp_eq7_mw = finite(eq7_fraction(unit.declared_tau_s, len, fit.at(w.start_s), fit.at(w.end_s)) * pb);
-        s.dp_ratio = finite(mean_dp / predicted);
+        s.predicted_dp_eq7_mw =
+            finite(eq7_fraction(unit.declared_tau_s, len, fit.at(w.start_s), fit.at(w.end_s)) * pb + 0.0);
         s.tau_eff_s = finite((mean_dp / pb) / (-r / f0));
 
-        let sign = predicted.signum();
+        // The expected direction opposes the frequency change, whatever the declaration.
+        let sign = -r.signum();
+        let declares_nothing = predicted == 0.0;
+        if declares_nothing {
+            s.notes.push(
+                "dp_ratio, response_time_s: the unit declares τ = 0 (no inertial response), so there is no \
+                 prediction to compare with"
+                    .into(),
+            );
+        } else {
+            s.dp_ratio = finite(mean_dp / predicted);
+        }
         let range = sample_range(t, w.start_s, w.end_s, true);
         let peak = range.clone().map(|i| sign * (p[i] - base.power_mw)).fold(f64::NEG_INFINITY, f64::max);
         s.peak_dp_mw = finite(sign * peak);
@@ -184,7 +196,7 @@ pub fn score_window(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &
                 "response_time_s: the trace has {rate:.1} samples/s in this window, at least \
                  {MIN_RATE_FOR_RESPONSE_TIME} are needed"
             ));
-        } else {
+        } else if !declares_nothing {
             let target = RESPONSE_FRACTION * predicted.abs();
             s.response_time_s =
                 range.clone().find(|&i| sign * (p[i] - base.power_mw) >= target).and_then(|i| finite(t[i] - w.start_s));
@@ -223,26 +235,49 @@ fn speed_metrics(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &Win
     let (Some(speed), Some(n0)) = (trace.speed_rpm(), base.speed_rpm) else { return };
     let t = trace.time_s();
     let start = sample_range(t, w.start_s, w.start_s, true).start.min(t.len() - 1);
-    let after = sample_range(t, w.end_s, f64::INFINITY, true);
-    let stop = after.clone().find(|&i| (speed[i] - n0).abs() <= SPEED_RETURN_BAND_RPM).unwrap_or(t.len() - 1);
+    // The excursion ends when the speed is back within the band for good: the sample after the
+    // last one outside it. Stopping at the first return instead would cut off the overshoot of a
+    // rotor that swings through its set-point (model-spec V3b: K_d = 4, 1 Hz/s reaches
+    // 366.66 rpm after passing 365 rpm on its way up).
+    let end = sample_range(t, w.end_s, f64::INFINITY, true).start.min(t.len() - 1);
+    let last_out = (start..t.len()).rev().find(|&i| (speed[i] - n0).abs() > SPEED_RETURN_BAND_RPM);
+    let stop = match last_out {
+        Some(i) if i + 1 < t.len() => {
+            s.speed_settling_s = finite(t[i + 1] - w.start_s);
+            (i + 1).max(end)
+        }
+        Some(_) => {
+            s.notes.push(format!(
+                "speed_settling_s: the speed is not back within ±{SPEED_RETURN_BAND_RPM} rpm of {n0:.2} rpm by the \
+                 end of the trace"
+            ));
+            t.len() - 1
+        }
+        None => {
+            s.speed_settling_s = Some(0.0);
+            end
+        }
+    };
     let slice = &speed[start..=stop.max(start)];
     let lo = slice.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = slice.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     s.speed_min_rpm = finite(lo);
     s.speed_max_rpm = finite(hi);
     let Some(bands) = unit.speed_bands else { return };
-    // Injection (sign > 0) decelerates the rotor: the downward margin is used.
+    // Injection (sign > 0) decelerates the rotor: the downward margin is used. The rotor was at
+    // n0 before the event, so the excursion in that direction is never less than none (a window
+    // whose speed stays on the other side of n0 uses 0, not a negative share, of its margin).
     let (extreme, steady, transient) = if sign > 0.0 {
-        (lo, bands.steady_rpm[0], bands.transient_rpm[0])
+        (lo.min(n0), bands.steady_rpm[0], bands.transient_rpm[0])
     } else {
-        (hi, bands.steady_rpm[1], bands.transient_rpm[1])
+        (hi.max(n0), bands.steady_rpm[1], bands.transient_rpm[1])
     };
     let use_of = |limit: f64| {
         let avail = n0 * n0 - limit * limit;
         if avail * sign <= 0.0 {
             None
         } else {
-            finite((n0 * n0 - extreme * extreme) / avail)
+            finite((n0 * n0 - extreme * extreme) / avail + 0.0)
         }
     };
     s.speed_margin_use_steady = use_of(steady);

@@ -78,6 +78,10 @@ pub struct UnitSignals {
     pub fcr_clamped: bool,
 }
 
+/// Floor of the rotor speed, pu: the model's validity ends long before (the characteristic and
+/// the swing's 1/ν), and a run without any limiter (the negative test of V3) must stay finite.
+/// Reached only far beyond every speed limit, where the run has already failed its verdict.
+const MIN_SPEED_PU: f64 = 0.05;
 /// Grid-support power below which the soft limiter is not counted as acting, pu.
 const LIMITER_ACTIVITY_FLOOR: f64 = 1e-6;
 
@@ -265,7 +269,7 @@ impl VariableSpeedStation {
     fn unit_signals(&self, k: usize, t: f64, x: &[f64], u: f64) -> UnitSignals {
         let m = &self.units[k];
         let b = self.base(k);
-        let nu = x[b + NU];
+        let nu = x[b + NU].max(MIN_SPEED_PU);
         let y = x[b + Y];
         let q = x[WATERWAY + waterway::Q_UNIT + k];
         let dp_si = m.si.power(u, x[b + XD]);
@@ -324,6 +328,7 @@ impl VariableSpeedStation {
         for k in 0..self.n {
             let b = self.base(k);
             x[b + Y] = self.units[k].governor.clamp_opening(x[b + Y]);
+            x[b + NU] = x[b + NU].max(MIN_SPEED_PU);
             self.units[k].ffr.after_step(t, u);
         }
     }
