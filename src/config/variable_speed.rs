@@ -65,25 +65,56 @@ impl Default for GovernorSection {
     }
 }
 
-/// One conduit of the waterway (model-spec §3.1), on the one-unit flow base.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// One conduit of the waterway (model-spec §3.1, §3.3), on the one-unit flow base. Every key
+/// is optional: the conduit's model-spec default (§3.4) fills what is not given.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
 pub struct ConduitSection {
     /// Water starting time T_w = L·Q_b/(g·A·H_b), s.
-    pub water_time_s: f64,
+    pub water_time_s: Option<f64>,
     /// Head loss at one-unit rated flow, pu of the head base.
+    pub loss_pu: Option<f64>,
+    /// Number of lumped RLC segments of the elastic model (§3.3); 0 = rigid column (default).
+    pub segments: Option<u32>,
+    /// Length L, m (elastic model: wave travel time L/a).
+    pub length_m: Option<f64>,
+    /// Pressure-wave speed a, m/s (elastic model).
+    pub wave_speed_m_s: Option<f64>,
+}
+
+/// A conduit with every value resolved.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Conduit {
+    pub water_time_s: f64,
     pub loss_pu: f64,
+    pub segments: u32,
+    pub length_m: f64,
+    pub wave_speed_m_s: f64,
+}
+
+impl ConduitSection {
+    /// The file's values over the conduit's defaults.
+    pub fn resolve(&self, default: Conduit) -> Conduit {
+        Conduit {
+            water_time_s: self.water_time_s.unwrap_or(default.water_time_s),
+            loss_pu: self.loss_pu.unwrap_or(default.loss_pu),
+            segments: self.segments.unwrap_or(default.segments),
+            length_m: self.length_m.unwrap_or(default.length_m),
+            wave_speed_m_s: self.wave_speed_m_s.unwrap_or(default.wave_speed_m_s),
+        }
+    }
 }
 
 /// A surge tank (model-spec §3.1, eq. 3).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
 pub struct TankSection {
     /// C_s = A_s·H_b/Q_b, s.
-    pub capacity_s: f64,
+    pub capacity_s: Option<f64>,
 }
 
-/// Rigid-column waterway between two reservoirs (model-spec §3.2, §3.4).
+/// Rigid-column waterway between two reservoirs (model-spec §3.2, §3.4); any conduit but the
+/// unit branch may be elastic (§3.3).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WaterwaySection {
@@ -97,7 +128,7 @@ pub struct WaterwaySection {
     pub upper_tank: TankSection,
     /// Shared penstock (with the sandtrap).
     pub penstock: ConduitSection,
-    /// Each unit's branch (spiral case, runner, draft tube, valves).
+    /// Each unit's branch (spiral case, runner, draft tube, valves); rigid.
     pub branch: ConduitSection,
     /// Shared draft-tube manifold to the lower surge tank.
     pub downstream: ConduitSection,
@@ -107,22 +138,59 @@ pub struct WaterwaySection {
 
 impl Default for WaterwaySection {
     fn default() -> Self {
-        // model-spec §3.4 (Frades 2 / Venda Nova III, partly [A]).
-        let c = |water_time_s, loss_pu| ConduitSection { water_time_s, loss_pu };
         Self {
             head_base_m: 412.0,
             flow_base_m3_s: 108.0,
             gross_head_m: 422.0,
-            headrace: c(0.671, 0.0020),
-            upper_tank: TankSection { capacity_s: 506.0 },
-            penstock: c(0.272, 0.0015),
-            branch: c(0.267, 0.0040),
-            downstream: c(0.084, 0.0005),
-            lower_tank: TankSection { capacity_s: 1526.0 },
-            tailrace: c(0.307, 0.0005),
+            headrace: ConduitSection::default(),
+            upper_tank: TankSection::default(),
+            penstock: ConduitSection::default(),
+            branch: ConduitSection::default(),
+            downstream: ConduitSection::default(),
+            lower_tank: TankSection::default(),
+            tailrace: ConduitSection::default(),
         }
     }
 }
+
+/// The five conduits of a waterway, resolved, in flow order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Conduits {
+    pub headrace: Conduit,
+    pub penstock: Conduit,
+    pub branch: Conduit,
+    pub downstream: Conduit,
+    pub tailrace: Conduit,
+}
+
+impl WaterwaySection {
+    /// model-spec §3.4 (Frades 2 / Venda Nova III, partly [A]): T_w, r, L; wave speed 1100 m/s
+    /// for the steel-lined penstock, 1000 m/s elsewhere (§3.3, [A]); all rigid by default.
+    pub fn conduits(&self) -> Conduits {
+        let d = |water_time_s, loss_pu, length_m, wave_speed_m_s| Conduit {
+            water_time_s,
+            loss_pu,
+            segments: 0,
+            length_m,
+            wave_speed_m_s,
+        };
+        Conduits {
+            headrace: self.headrace.resolve(d(0.671, 0.0020, 2840.0, 1000.0)),
+            penstock: self.penstock.resolve(d(0.272, 0.0015, 450.0, 1100.0)),
+            branch: self.branch.resolve(d(0.267, 0.0040, 150.0, 1000.0)),
+            downstream: self.downstream.resolve(d(0.084, 0.0005, 200.0, 1000.0)),
+            tailrace: self.tailrace.resolve(d(0.307, 0.0005, 1300.0, 1000.0)),
+        }
+    }
+
+    /// Upper and lower surge-tank capacities C_u, C_l, s (model-spec §3.4: 506 s, 1526 s).
+    pub fn tank_capacities_s(&self) -> (f64, f64) {
+        (self.upper_tank.capacity_s.unwrap_or(506.0), self.lower_tank.capacity_s.unwrap_or(1526.0))
+    }
+}
+
+/// Most segments an elastic conduit may have.
+pub const MAX_SEGMENTS: u32 = 64;
 
 /// Which pump-turbine characteristic. Only the parametric one of §4.1–§4.2 exists; tabulated
 /// Suter characteristics (§4.3) will be another variant.
@@ -304,21 +372,7 @@ pub(crate) fn problems(
     }
     c.non_negative("governor.speed_filter_s", governor.speed_filter_s);
 
-    c.positive("waterway.head_base_m", waterway.head_base_m);
-    c.positive("waterway.flow_base_m3_s", waterway.flow_base_m3_s);
-    c.positive("waterway.gross_head_m", waterway.gross_head_m);
-    for (name, k) in [
-        ("headrace", waterway.headrace),
-        ("penstock", waterway.penstock),
-        ("branch", waterway.branch),
-        ("downstream", waterway.downstream),
-        ("tailrace", waterway.tailrace),
-    ] {
-        c.positive(&format!("waterway.{name}.water_time_s"), k.water_time_s);
-        c.non_negative(&format!("waterway.{name}.loss_pu"), k.loss_pu);
-    }
-    c.positive("waterway.upper_tank.capacity_s", waterway.upper_tank.capacity_s);
-    c.positive("waterway.lower_tank.capacity_s", waterway.lower_tank.capacity_s);
+    waterway_problems(c, waterway);
 
     c.non_negative("pump_turbine.no_load_flow_pu", pt.no_load_flow_pu);
     if pt.no_load_flow_pu >= 1.0 {
@@ -388,4 +442,38 @@ pub(crate) fn problems(
             );
         }
     }
+}
+
+fn waterway_problems(c: &mut Checker, waterway: &WaterwaySection) {
+    c.positive("waterway.head_base_m", waterway.head_base_m);
+    c.positive("waterway.flow_base_m3_s", waterway.flow_base_m3_s);
+    c.positive("waterway.gross_head_m", waterway.gross_head_m);
+    let k = waterway.conduits();
+    for (name, k) in [
+        ("headrace", k.headrace),
+        ("penstock", k.penstock),
+        ("branch", k.branch),
+        ("downstream", k.downstream),
+        ("tailrace", k.tailrace),
+    ] {
+        c.positive(&format!("waterway.{name}.water_time_s"), k.water_time_s);
+        c.non_negative(&format!("waterway.{name}.loss_pu"), k.loss_pu);
+        if k.segments > 0 {
+            c.positive(&format!("waterway.{name}.length_m"), k.length_m);
+            c.positive(&format!("waterway.{name}.wave_speed_m_s"), k.wave_speed_m_s);
+        }
+        if k.segments > MAX_SEGMENTS {
+            c.push(format!("waterway.{name}.segments"), format!("at most {MAX_SEGMENTS}, got {}", k.segments));
+        }
+    }
+    if k.branch.segments > 0 {
+        c.push(
+            "waterway.branch.segments",
+            "the unit branch holds the machine and is modelled as a rigid column; make the penstock or the \
+             downstream conduit elastic instead",
+        );
+    }
+    let (c_u, c_l) = waterway.tank_capacities_s();
+    c.positive("waterway.upper_tank.capacity_s", c_u);
+    c.positive("waterway.lower_tank.capacity_s", c_l);
 }

@@ -216,7 +216,8 @@ impl CaseModel for VariableSpeedOnInfiniteBus {
         let w = &x[self.station.waterway_offset()..];
         let flag = |f: &dyn Fn(&UnitSignals) -> bool| if us.iter().any(f) { 1.0 } else { 0.0 };
         let flags = [flag(&|s| s.soft_limiter_active), flag(&|s| s.clipped), flag(&|s| s.fcr_clamped)];
-        let tanks = [w[waterway::Q_HR], w[waterway::H_U], w[waterway::H_L], w[waterway::Q_TR]];
+        let ww = self.station.waterway();
+        let tanks = [ww.headrace_flow(w), w[waterway::H_U], w[waterway::H_L], ww.tailrace_flow(w)];
         let energy = self.station.kinetic_energy(x) * pb;
         if n == 1 {
             let s = us[0];

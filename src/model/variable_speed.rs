@@ -4,7 +4,7 @@
 //! the infinite bus (`model::VariableSpeedOnInfiniteBus`) and an islanded grid wrap the same
 //! component.
 //!
-//! State vector: `[u_meas, waterway (q_hr, h_u, h_l, q_tr, q_1[, q_2]), unit 1, unit 2]`, each
+//! State vector: `[u_meas, waterway (h_u, h_l, q_1[, q_2], conduits), unit 1, unit 2]`, each
 //! unit `[ν, P_e, x_I, y, ν_meas, x_d, x_P]`. The RHS order follows model-spec §2.1: measurement,
 //! grid-support branches ⇒ k_ν ⇒ P_cmd, machine head and power, junction elimination, swing,
 //! governor / converter / filter derivatives. It allocates nothing and dispatches nothing
@@ -376,6 +376,19 @@ impl VariableSpeedStation {
         }
         if m.fcr.enabled {
             out.push(("fcr.tau_s", m.fcr.tau_s));
+        }
+        // An elastic conduit of N segments rings at up to ≈ 2N/T_e rad/s (model-spec §11).
+        let w = &self.waterway;
+        for (key, pipe) in [
+            ("waterway.headrace.segments", w.headrace),
+            ("waterway.penstock.segments", w.penstock),
+            ("waterway.downstream.segments", w.downstream),
+            ("waterway.tailrace.segments", w.tailrace),
+        ] {
+            if pipe.elastic() {
+                let t_e = (pipe.c_e * pipe.t_w).sqrt();
+                out.push((key, t_e / (2.0 * pipe.n as f64)));
+            }
         }
         out
     }

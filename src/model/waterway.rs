@@ -1,47 +1,30 @@
-//! Waterway with rigid water columns (model-spec §3.1–§3.2): upper reservoir → headrace →
-//! upper surge tank → shared penstock → one branch per running unit (each containing its
-//! machine) → shared downstream conduit → lower surge tank → tailrace → lower reservoir.
+//! Waterway (model-spec §3): upper reservoir → headrace → upper surge tank → shared penstock →
+//! one branch per running unit (each containing its machine) → shared downstream conduit →
+//! lower surge tank → tailrace → lower reservoir.
 //!
-//! The manifold heads h_m, h_d are algebraic and eliminated explicitly (eq. 4), so the states
-//! are the headrace flow, both tank levels, the tailrace flow and one flow per unit; no
-//! algebraic loop and no iteration inside the right-hand side. Heads in pu of the head base
-//! (measured from the lower reservoir level), flows in pu of one unit's rated flow.
+//! Default: rigid water columns (§3.1–§3.2). The manifold heads h_m, h_d are algebraic and
+//! eliminated explicitly (eq. 4): no algebraic loop, no iteration inside the right-hand side.
+//! Per conduit, the elastic option (§3.3) replaces the column by N lumped RLC segments; the
+//! junction at an elastic conduit's end then gets its half-segment compliance, so its head
+//! becomes a state, and the elimination covers only the rigid part that remains. The unit
+//! branch stays rigid.
 //!
-//! What this file does not do: elastic (lumped RLC) conduits (§3.3) and surge-tank throttles.
+//! Heads in pu of the head base (from the lower reservoir level), flows in pu of one unit's
+//! rated flow. State layout: `[h_u, h_l, q_1[, q_2], headrace, penstock, downstream, tailrace,
+//! h_m?, h_d?]`, a conduit's block being its segment flows then its interior node heads (a rigid
+//! headrace or tailrace is one flow; a rigid penstock or downstream conduit carries Q = Σ q_i
+//! and has no state).
 
-use crate::config::variable_speed::WaterwaySection;
+use crate::config::variable_speed::{Conduit, WaterwaySection};
 
 /// Most units a station may have on one waterway.
 pub const MAX_UNITS: usize = 2;
 
-/// Offsets of the waterway states inside its slice of the state vector.
-pub const Q_HR: usize = 0;
-pub const H_U: usize = 1;
-pub const H_L: usize = 2;
-pub const Q_TR: usize = 3;
+/// Offsets of the fixed states inside the waterway's slice of the state vector.
+pub const H_U: usize = 0;
+pub const H_L: usize = 1;
 /// First unit flow; unit i's flow is at `Q_UNIT + i`.
-pub const Q_UNIT: usize = 4;
-
-/// Rigid-column network parameters (per unit).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Waterway {
-    pub n_units: usize,
-    /// Upper and lower reservoir heads h_ur, h_lr.
-    pub h_ur: f64,
-    pub h_lr: f64,
-    pub t_hr: f64,
-    pub r_hr: f64,
-    pub c_u: f64,
-    pub t_s: f64,
-    pub r_s: f64,
-    pub t_b: f64,
-    pub r_b: f64,
-    pub t_d: f64,
-    pub r_d: f64,
-    pub c_l: f64,
-    pub t_tr: f64,
-    pub r_tr: f64,
-}
+pub const Q_UNIT: usize = 2;
 
 /// Signed square q·|q| of the friction laws.
 #[inline]
@@ -49,93 +32,278 @@ fn sq(q: f64) -> f64 {
     q * q.abs()
 }
 
+/// A conduit as a ladder of `n` segments (n = 1 and no compliance: a rigid column).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pipe {
+    /// Segments; 0 for a shared rigid conduit without a state of its own.
+    pub n: usize,
+    /// Total water starting time and loss.
+    pub t_w: f64,
+    pub r: f64,
+    /// Total compliance C_e = T_e²/T_w (0 when rigid), eq. (5).
+    pub c_e: f64,
+    /// Offset of the first segment flow.
+    pub off: usize,
+}
+
+impl Pipe {
+    fn new(c: &Conduit, shared_rigid: bool, off: usize) -> Self {
+        let elastic = c.segments > 0;
+        let n = if elastic { c.segments as usize } else { usize::from(!shared_rigid) };
+        let t_e = c.length_m / c.wave_speed_m_s;
+        Self { n, t_w: c.water_time_s, r: c.loss_pu, c_e: if elastic { t_e * t_e / c.water_time_s } else { 0.0 }, off }
+    }
+
+    pub fn elastic(&self) -> bool {
+        self.c_e > 0.0
+    }
+
+    /// States: n flows and n − 1 interior heads.
+    pub fn dim(&self) -> usize {
+        if self.n == 0 {
+            0
+        } else {
+            2 * self.n - 1
+        }
+    }
+
+    /// Compliance the conduit adds to each of its end nodes.
+    pub fn end_compliance(&self) -> f64 {
+        if self.elastic() {
+            self.c_e / (2.0 * self.n as f64)
+        } else {
+            0.0
+        }
+    }
+
+    #[inline]
+    pub fn first_flow(&self, x: &[f64]) -> f64 {
+        x[self.off]
+    }
+
+    #[inline]
+    pub fn last_flow(&self, x: &[f64]) -> f64 {
+        x[self.off + self.n - 1]
+    }
+
+    /// Segment and interior-node derivatives between end heads h_a (upstream) and h_b.
+    #[inline]
+    fn derivatives(&self, x: &[f64], h_a: f64, h_b: f64, dx: &mut [f64]) {
+        let n = self.n;
+        let nf = n as f64;
+        let (l_seg, r_seg) = (self.t_w / nf, self.r / nf);
+        let heads = self.off + n;
+        for k in 0..n {
+            let up = if k == 0 { h_a } else { x[heads + k - 1] };
+            let down = if k + 1 == n { h_b } else { x[heads + k] };
+            let q = x[self.off + k];
+            dx[self.off + k] = (up - down - r_seg * sq(q)) / l_seg;
+        }
+        if n > 1 {
+            let c_node = self.c_e / nf;
+            for j in 1..n {
+                dx[heads + j - 1] = (x[self.off + j - 1] - x[self.off + j]) / c_node;
+            }
+        }
+    }
+
+    /// Steady state carrying flow q from head h_a.
+    fn steady(&self, q: f64, h_a: f64, x: &mut [f64]) {
+        let nf = self.n as f64;
+        for k in 0..self.n {
+            x[self.off + k] = q;
+        }
+        for j in 1..self.n {
+            x[self.off + self.n + j - 1] = h_a - j as f64 * (self.r / nf) * sq(q);
+        }
+    }
+}
+
+/// The waterway's parameters and state layout.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Waterway {
+    pub n_units: usize,
+    /// Upper and lower reservoir heads h_ur, h_lr.
+    pub h_ur: f64,
+    pub h_lr: f64,
+    pub headrace: Pipe,
+    pub penstock: Pipe,
+    /// Unit branch (rigid) T_b, r_b.
+    pub t_b: f64,
+    pub r_b: f64,
+    pub downstream: Pipe,
+    pub tailrace: Pipe,
+    /// Tank capacities including the end compliances of adjacent elastic conduits.
+    pub c_u: f64,
+    pub c_l: f64,
+    /// Manifold node compliances (elastic penstock / downstream conduit) and their offsets.
+    pub c_m: f64,
+    pub c_d: f64,
+    h_m: usize,
+    h_d: usize,
+    dim: usize,
+}
+
 impl Waterway {
     pub fn from_section(s: &WaterwaySection, n_units: usize) -> Self {
         assert!((1..=MAX_UNITS).contains(&n_units));
+        let k = s.conduits();
+        let (c_u, c_l) = s.tank_capacities_s();
+        let mut off = Q_UNIT + n_units;
+        let mut next = |c: &Conduit, shared_rigid: bool| {
+            let p = Pipe::new(c, shared_rigid, off);
+            off += p.dim();
+            p
+        };
+        let headrace = next(&k.headrace, false);
+        let penstock = next(&k.penstock, true);
+        let downstream = next(&k.downstream, true);
+        let tailrace = next(&k.tailrace, false);
+        let h_m = off;
+        off += usize::from(penstock.elastic());
+        let h_d = off;
+        off += usize::from(downstream.elastic());
         Self {
             n_units,
             h_ur: s.gross_head_m / s.head_base_m,
             h_lr: 0.0,
-            t_hr: s.headrace.water_time_s,
-            r_hr: s.headrace.loss_pu,
-            c_u: s.upper_tank.capacity_s,
-            t_s: s.penstock.water_time_s,
-            r_s: s.penstock.loss_pu,
-            t_b: s.branch.water_time_s,
-            r_b: s.branch.loss_pu,
-            t_d: s.downstream.water_time_s,
-            r_d: s.downstream.loss_pu,
-            c_l: s.lower_tank.capacity_s,
-            t_tr: s.tailrace.water_time_s,
-            r_tr: s.tailrace.loss_pu,
+            headrace,
+            penstock,
+            t_b: k.branch.water_time_s,
+            r_b: k.branch.loss_pu,
+            downstream,
+            tailrace,
+            c_u: c_u + headrace.end_compliance() + penstock.end_compliance(),
+            c_l: c_l + downstream.end_compliance() + tailrace.end_compliance(),
+            c_m: penstock.end_compliance(),
+            c_d: downstream.end_compliance(),
+            h_m,
+            h_d,
+            dim: off,
         }
     }
 
-    /// Number of states: four shared plus one flow per unit.
+    /// Number of states.
     pub fn dim(&self) -> usize {
-        Q_UNIT + self.n_units
+        self.dim
     }
 
-    /// Net flow Q = Σ q_i through the shared conduits.
+    /// Net flow Q = Σ q_i through the unit manifolds.
     #[inline]
     pub fn net_flow(&self, x: &[f64]) -> f64 {
         x[Q_UNIT..Q_UNIT + self.n_units].iter().sum()
     }
 
+    /// Flow from the headrace into the upper surge tank.
+    #[inline]
+    pub fn headrace_flow(&self, x: &[f64]) -> f64 {
+        self.headrace.last_flow(x)
+    }
+
+    /// Flow from the lower surge tank into the tailrace.
+    #[inline]
+    pub fn tailrace_flow(&self, x: &[f64]) -> f64 {
+        self.tailrace.first_flow(x)
+    }
+
+    /// Flow leaving the upper tank towards the units, and arriving in the lower tank.
+    #[inline]
+    pub fn tank_flows(&self, x: &[f64]) -> (f64, f64) {
+        let q = self.net_flow(x);
+        let out_u = if self.penstock.elastic() { self.penstock.first_flow(x) } else { q };
+        let in_l = if self.downstream.elastic() { self.downstream.last_flow(x) } else { q };
+        (out_u, in_l)
+    }
+
     /// Derivatives of the waterway states `x` (its own slice) given each unit's machine head
-    /// `h_t[i]` (eq. 4, explicit junction elimination).
+    /// `h_t[i]`: eq. (4) on the rigid part between the nearest state heads.
     #[inline]
     pub fn derivatives(&self, x: &[f64], h_t: &[f64; MAX_UNITS], dx: &mut [f64]) {
         let n = self.n_units as f64;
         let q_total = self.net_flow(x);
+        let (h_u, h_l) = (x[H_U], x[H_L]);
+        let (h_up, t_up, r_up) =
+            if self.penstock.elastic() { (x[self.h_m], 0.0, 0.0) } else { (h_u, self.penstock.t_w, self.penstock.r) };
+        let (h_dn, t_dn, r_dn) = if self.downstream.elastic() {
+            (x[self.h_d], 0.0, 0.0)
+        } else {
+            (h_l, self.downstream.t_w, self.downstream.r)
+        };
         let mut sum_branch = 0.0;
         for i in 0..self.n_units {
             sum_branch += h_t[i] + self.r_b * sq(x[Q_UNIT + i]);
         }
-        let sum_dot = (x[H_U] - x[H_L] - (self.r_s + self.r_d) * sq(q_total) - sum_branch / n)
-            / (self.t_s + self.t_d + self.t_b / n);
+        let sum_dot = (h_up - h_dn - (r_up + r_dn) * sq(q_total) - sum_branch / n) / (t_up + t_dn + self.t_b / n);
         let delta = (self.t_b * sum_dot + sum_branch) / n;
         for i in 0..self.n_units {
             dx[Q_UNIT + i] = (delta - h_t[i] - self.r_b * sq(x[Q_UNIT + i])) / self.t_b;
         }
-        dx[Q_HR] = (self.h_ur - x[H_U] - self.r_hr * sq(x[Q_HR])) / self.t_hr;
-        dx[H_U] = (x[Q_HR] - q_total) / self.c_u;
-        dx[H_L] = (q_total - x[Q_TR]) / self.c_l;
-        dx[Q_TR] = (x[H_L] - self.h_lr - self.r_tr * sq(x[Q_TR])) / self.t_tr;
+        self.headrace.derivatives(x, self.h_ur, h_u, dx);
+        self.tailrace.derivatives(x, h_l, self.h_lr, dx);
+        if self.penstock.elastic() {
+            self.penstock.derivatives(x, h_u, x[self.h_m], dx);
+            dx[self.h_m] = (self.penstock.last_flow(x) - q_total) / self.c_m;
+        }
+        if self.downstream.elastic() {
+            self.downstream.derivatives(x, x[self.h_d], h_l, dx);
+            dx[self.h_d] = (q_total - self.downstream.first_flow(x)) / self.c_d;
+        }
+        let (out_u, in_l) = self.tank_flows(x);
+        dx[H_U] = (self.headrace_flow(x) - out_u) / self.c_u;
+        dx[H_L] = (in_l - self.tailrace_flow(x)) / self.c_l;
     }
 
-    /// Steady heads for given unit flows (model-spec §10.1): tank levels and the head available
-    /// to each branch, h_u − h_l − (r_s + r_d)·Q|Q| (the branch loss is the unit's own).
+    /// Steady heads for a net flow (model-spec §10.1): tank levels and the head available to
+    /// each branch, h_u − h_l − (r_s + r_d)·Q|Q| (the branch loss is the unit's own).
     pub fn steady_heads(&self, q_total: f64) -> (f64, f64, f64) {
-        let h_u = self.h_ur - self.r_hr * sq(q_total);
-        let h_l = self.h_lr + self.r_tr * sq(q_total);
-        (h_u, h_l, h_u - h_l - (self.r_s + self.r_d) * sq(q_total))
+        let h_u = self.h_ur - self.headrace.r * sq(q_total);
+        let h_l = self.h_lr + self.tailrace.r * sq(q_total);
+        (h_u, h_l, h_u - h_l - (self.penstock.r + self.downstream.r) * sq(q_total))
     }
 
     /// Steady state of the waterway states for the given unit flows.
     pub fn steady_state(&self, flows: &[f64], x: &mut [f64]) {
-        let q_total: f64 = flows.iter().sum();
-        let (h_u, h_l, _) = self.steady_heads(q_total);
-        x[Q_HR] = q_total;
+        let q = flows.iter().sum::<f64>();
+        let (h_u, h_l, _) = self.steady_heads(q);
         x[H_U] = h_u;
         x[H_L] = h_l;
-        x[Q_TR] = q_total;
         x[Q_UNIT..Q_UNIT + flows.len()].copy_from_slice(flows);
+        self.headrace.steady(q, self.h_ur, x);
+        self.penstock.steady(q, h_u, x);
+        self.downstream.steady(q, h_l + self.downstream.r * sq(q), x);
+        self.tailrace.steady(q, h_l, x);
+        if self.penstock.elastic() {
+            x[self.h_m] = h_u - self.penstock.r * sq(q);
+        }
+        if self.downstream.elastic() {
+            x[self.h_d] = h_l + self.downstream.r * sq(q);
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::variable_speed::ConduitSection;
+    use crate::solver::{integrate, Dynamics, StepGrid};
+
+    fn elastic(segments: u32) -> ConduitSection {
+        ConduitSection { segments: Some(segments), ..ConduitSection::default() }
+    }
 
     #[test]
     fn one_unit_reduces_to_the_series_column() {
         // model-spec §3.2: for one running unit (T_s+T_b+T_d)·dq/dt = h_u − h_l − h_t − (r_s+r_b+r_d)q|q|.
         let w = Waterway::from_section(&WaterwaySection::default(), 1);
-        let x = [0.7, 1.02, 0.001, 0.7, 0.72];
+        assert_eq!(w.dim(), 5);
+        let mut x = [0.0; 5];
+        x[H_U] = 1.02;
+        x[H_L] = 0.001;
+        x[Q_UNIT] = 0.72;
         let mut dx = [0.0; 5];
         w.derivatives(&x, &[0.98, 0.0], &mut dx);
-        let expect = (1.02 - 0.001 - 0.98 - (w.r_s + w.r_b + w.r_d) * 0.72 * 0.72) / (w.t_s + w.t_b + w.t_d);
+        let (s, d) = (w.penstock, w.downstream);
+        let expect = (1.02 - 0.001 - 0.98 - (s.r + w.r_b + d.r) * 0.72 * 0.72) / (s.t_w + w.t_b + d.t_w);
         assert!((dx[Q_UNIT] - expect).abs() < 1e-14);
     }
 
@@ -144,22 +312,82 @@ mod tests {
         // X-Val: model-spec §3.4 [D]: T_w,eff = 0.62 s for one unit between the tanks; upper
         // mass-oscillation period 2π√(T_hr·C_u) = 116 s, lower 136 s.
         let w = Waterway::from_section(&WaterwaySection::default(), 1);
-        assert!((w.t_s + w.t_b + w.t_d - 0.623).abs() < 1e-9);
+        assert!((w.penstock.t_w + w.t_b + w.downstream.t_w - 0.623).abs() < 1e-9);
         let tau = 2.0 * std::f64::consts::PI;
-        assert!(((tau * (w.t_hr * w.c_u).sqrt()) - 116.0).abs() < 0.5);
-        assert!(((tau * (w.t_tr * w.c_l).sqrt()) - 136.0).abs() < 0.5);
+        assert!(((tau * (w.headrace.t_w * w.c_u).sqrt()) - 116.0).abs() < 0.5);
+        assert!(((tau * (w.tailrace.t_w * w.c_l).sqrt()) - 136.0).abs() < 0.5);
     }
 
-    #[test]
-    fn steady_state_has_zero_derivatives_for_two_units() {
-        let w = Waterway::from_section(&WaterwaySection::default(), 2);
+    fn steady_derivatives(section: &WaterwaySection) -> Vec<f64> {
+        let w = Waterway::from_section(section, 2);
         let flows = [0.73, -0.69];
-        let mut x = [0.0; 6];
+        let mut x = vec![0.0; w.dim()];
         w.steady_state(&flows, &mut x);
         let (_, _, avail) = w.steady_heads(0.04);
         let h_t = [avail - w.r_b * sq(0.73), avail - w.r_b * sq(-0.69)];
-        let mut dx = [0.0; 6];
+        let mut dx = vec![0.0; w.dim()];
         w.derivatives(&x, &h_t, &mut dx);
+        dx
+    }
+
+    #[test]
+    fn steady_state_has_zero_derivatives_rigid_and_elastic() {
+        let dx = steady_derivatives(&WaterwaySection::default());
         assert!(dx.iter().all(|d| d.abs() < 1e-14), "{dx:?}");
+        let all = WaterwaySection {
+            headrace: elastic(4),
+            penstock: elastic(8),
+            downstream: elastic(2),
+            tailrace: elastic(3),
+            ..WaterwaySection::default()
+        };
+        let w = Waterway::from_section(&all, 2);
+        assert_eq!(w.dim(), 4 + 7 + 15 + 3 + 5 + 2);
+        let dx = steady_derivatives(&all);
+        assert!(dx.iter().all(|d| d.abs() < 1e-13), "{dx:?}");
+    }
+
+    /// A closed-end elastic penstock fed from a constant head: its lowest mode.
+    struct ClosedPenstock(Waterway);
+    impl Dynamics for ClosedPenstock {
+        fn dim(&self) -> usize {
+            self.0.penstock.dim() + 1
+        }
+        fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            let p = Pipe { off: 0, ..self.0.penstock };
+            let end = p.dim();
+            p.derivatives(x, 1.0, x[end], dx);
+            dx[end] = p.last_flow(x) / self.0.c_m;
+        }
+    }
+
+    #[test]
+    fn elastic_penstock_rings_at_its_quarter_wave_frequency() {
+        // X-Val: model-spec V6.6 / §3.3: first mode of a pipe closed at one end ≈ a/(4L).
+        let section = WaterwaySection {
+            penstock: ConduitSection { segments: Some(16), loss_pu: Some(0.0), ..ConduitSection::default() },
+            ..WaterwaySection::default()
+        };
+        let sys = ClosedPenstock(Waterway::from_section(&section, 1));
+        // Start in the shape of the lowest mode: zero flow, head 1 + 0.01·sin(π·s/2L).
+        let mut x = vec![0.0; sys.dim()];
+        let end = x.len() - 1;
+        for j in 1..=16 {
+            x[16 + j - 1] = 1.0 + 0.01 * (std::f64::consts::FRAC_PI_2 * f64::from(j as u8) / 16.0).sin();
+        }
+        let grid = StepGrid::new(10.0, 1e-4, &[]);
+        let mut crossings = Vec::new();
+        let mut prev = 0.01;
+        let mut sys = sys;
+        integrate(&mut sys, &mut x, &grid, |t, x| {
+            let v = x[end] - 1.0;
+            if prev > 0.0 && v <= 0.0 {
+                crossings.push(t);
+            }
+            prev = v;
+        });
+        let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+        let expected = 4.0 * 450.0 / 1100.0;
+        assert!((period - expected).abs() < 0.02 * expected, "{period} vs {expected}");
     }
 }

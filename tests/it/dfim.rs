@@ -300,7 +300,7 @@ fn v6_flat_start_holds_every_state_for_100_s() {
 
 /// C_s·Δh_s = ∫(q_in − q_out) dt for both tanks, from the trace (model-spec V6.3).
 fn water_mass_balance(tr: &Trace, net_flow: &[f64]) {
-    let ww = inertia_score::config::variable_speed::WaterwaySection::default();
+    let (c_u, c_l) = inertia_score::config::variable_speed::WaterwaySection::default().tank_capacities_s();
     let t = tr.time_s();
     let end = t[t.len() - 1];
     let (hu, hl) = (col(tr, "upper_tank_head_pu"), col(tr, "lower_tank_head_pu"));
@@ -310,8 +310,8 @@ fn water_mass_balance(tr: &Trace, net_flow: &[f64]) {
     let into_lower: Vec<f64> = net_flow.iter().zip(q_tr).map(|(a, b)| a - b).collect();
     let du = hu[hu.len() - 1] - hu[0];
     let dl = hl[hl.len() - 1] - hl[0];
-    let upper = du - integrate(t, &into_upper, 0.0, end) / ww.upper_tank.capacity_s;
-    let lower = dl - integrate(t, &into_lower, 0.0, end) / ww.lower_tank.capacity_s;
+    let upper = du - integrate(t, &into_upper, 0.0, end) / c_u;
+    let lower = dl - integrate(t, &into_lower, 0.0, end) / c_l;
     // X-Val: model-spec V6.3: to 1e-9 (pu head); the tanks moved by far more than that.
     assert!(upper.abs() < 1e-9 && lower.abs() < 1e-9, "{upper:e} {lower:e}");
     assert!(du.abs() > 1e-5 && dl.abs() > 1e-6, "{du} {dl}");
@@ -353,6 +353,32 @@ fn v6_step_size_convergence_1ms_vs_quarter_ms() {
             }
         }
     }
+}
+
+#[test]
+fn elastic_penstock_keeps_the_inertia_metrics_and_the_invariants() {
+    // model-spec §3.3: the rigid model is adequate for the inertia metrics; the elastic one
+    // (N = 8 on the shared penstock, the recommended value) must agree on them and still start
+    // flat and close its energy balance.
+    let elastic = "\n[waterway.penstock]\nsegments = 8\n\n[waterway.downstream]\nsegments = 4\n";
+    let unit = unit_with("frades2-dfim-kd8", &[], elastic);
+    let p = ramp_then_hold(2.0, 10.0);
+    let tr = simulate(&unit, &p, 1e-3);
+    let rigid = simulate(&bundled_unit("frades2-dfim-kd8"), &p, 1e-3);
+    assert!(rel(peak_dp(&tr, 2.0), 128.0) < 5e-3);
+    assert!(rel(mean_dp(&tr, 1.0, 2.0), mean_dp(&rigid, 1.0, 2.0)) < 1e-3);
+    let (a, _) = speed_min(tr.speed_rpm().unwrap(), tr.time_s());
+    let (b, _) = speed_min(rigid.speed_rpm().unwrap(), rigid.time_s());
+    assert!((a - b).abs() < 0.3, "{a} vs {b}");
+    energy_balance_closes(&tr, 1.0);
+    let flat = profile("[[0.0, 0.0], [10.0, 0.0]]", 10.0);
+    let still = simulate(&unit, &flat, 1e-3);
+    let n = still.speed_rpm().unwrap();
+    assert!(n.iter().all(|v| (v - 365.0).abs() < 1e-9));
+    // Too many segments for the step: rejected, naming the key.
+    let fine = unit_with("frades2-dfim-kd8", &[], "\n[waterway.penstock]\nsegments = 64\n");
+    let err = build_case(&fine, &p, 5e-3).err().unwrap();
+    assert!(err.iter().any(|e| e.key == "unit.waterway.penstock.segments"), "{err:?}");
 }
 
 #[test]
