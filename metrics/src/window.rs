@@ -292,6 +292,7 @@ fn speed_metrics(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &Win
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::verdict::Thresholds;
 
     fn unit(tau: f64) -> UnitDeclaration {
         UnitDeclaration {
@@ -357,6 +358,54 @@ mod tests {
         assert!((s.speed_margin_use_steady.unwrap() - 1.0326).abs() < 1e-3);
         assert!((s.speed_margin_use_transient.unwrap() - 0.6284).abs() < 1e-3);
         assert!(s.oscillation_hz.is_none(), "variable-speed units get no oscillation metric");
+    }
+
+    /// Regression: the speed excursion stopped at the first return to n0 ± 0.5 rpm, so a rotor
+    /// swinging through its set-point on the way to an overshoot lost the overshoot (model-spec
+    /// V3b, K_d = 4 at 1 Hz/s: ν_max 366.66 rpm was reported as 365.0).
+    #[test]
+    fn speed_extremes_include_the_overshoot_after_passing_the_setpoint() {
+        let t: Vec<f64> = (0..=8000).map(|i| f64::from(i) * 1e-3).collect();
+        let f: Vec<f64> = t.iter().map(|&x| if x < 1.0 { 50.0 } else { 50.0 - (x - 1.0).min(1.0) }).collect();
+        let p = vec![280.0; t.len()];
+        // Down to 361 rpm at 2 s, back through 365 at 3 s, up to 367 at 4 s, settled by 6 s.
+        let n: Vec<f64> = t
+            .iter()
+            .map(|&x| match x {
+                x if x < 1.0 => 365.0,
+                x if x < 2.0 => 365.0 - 4.0 * (x - 1.0),
+                x if x < 4.0 => 361.0 + 3.0 * (x - 2.0),
+                x if x < 6.0 => 367.0 - (x - 4.0),
+                _ => 365.0,
+            })
+            .collect();
+        let tr = Trace::new(t, f, p).unwrap().with_speed(n).unwrap();
+        let w = Window { kind: WindowKind::Ramp, start_s: 1.0, end_s: 2.0 };
+        let s = score_window(&tr, &unit(8.0), &baseline(&tr, &[w]).unwrap(), &w);
+        assert_eq!(s.speed_min_rpm, Some(361.0));
+        assert!((s.speed_max_rpm.unwrap() - 367.0).abs() < 1e-9, "{s:?}");
+        // Back within ±0.5 rpm for good at 5.5 s: 4.5 s after the window start.
+        assert!((s.speed_settling_s.unwrap() - 4.5).abs() < 1e-9, "{s:?}");
+        // The down-margin use counts the dip only.
+        assert!(
+            (s.speed_margin_use_steady.unwrap()
+                - (365.0_f64.powi(2) - 361.0_f64.powi(2)) / (365.0_f64.powi(2) - 350.0_f64.powi(2)))
+            .abs()
+                < 1e-12
+        );
+    }
+
+    #[test]
+    fn a_zero_declaration_has_no_ratio_and_no_negative_zero() {
+        let tr = ideal_trace(0.0, 365.0);
+        let w = Window { kind: WindowKind::Ramp, start_s: 1.0, end_s: 2.0 };
+        let s = score_window(&tr, &unit(0.0), &baseline(&tr, &[w]).unwrap(), &w);
+        assert_eq!(s.predicted_dp_mw, Some(0.0));
+        assert!(s.predicted_dp_mw.unwrap().is_sign_positive());
+        assert!(s.dp_ratio.is_none() && s.response_time_s.is_none());
+        assert!(s.notes.iter().any(|n| n.contains("declares τ = 0")));
+        assert!(s.speed_margin_use_steady.unwrap().abs() < 1e-9);
+        assert!(Thresholds::default().window_verdicts(0, &s).iter().all(|v| v.metric == "speed_margin_use_transient"));
     }
 
     #[test]

@@ -22,7 +22,7 @@ use crate::error::Problem;
 use crate::solver::Dynamics;
 use grid::infinite::FrequencyProfile;
 use synchronous::{Damping, SyncMachine, SyncParams};
-use variable_speed::{UnitSignals, VariableSpeedStation};
+use variable_speed::VariableSpeedStation;
 
 /// The four trace signals every model provides, in SI units.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -108,68 +108,6 @@ pub struct VariableSpeedOnInfiniteBus {
     rated_rpm: f64,
 }
 
-/// Trace channels of a single-unit station, in order.
-const VS_SINGLE_CHANNELS: [&str; 17] = [
-    "mech_power_mw",
-    "guide_vane_pu",
-    "head_pu",
-    "flow_pu",
-    "headrace_flow_pu",
-    "upper_tank_head_pu",
-    "lower_tank_head_pu",
-    "tailrace_flow_pu",
-    "dp_si_mw",
-    "dp_fcr_mw",
-    "dp_ffr_mw",
-    "dp_afrr_mw",
-    "k_nu",
-    "kinetic_energy_mj",
-    "soft_limiter_active",
-    "power_clipped",
-    "fcr_clamped",
-];
-
-/// Station-level channels of a two-unit station, then per-unit ones.
-const VS_STATION_CHANNELS: [&str; 13] = [
-    "power_u1_mw",
-    "speed_u1_rpm",
-    "power_u2_mw",
-    "speed_u2_rpm",
-    "mech_power_mw",
-    "kinetic_energy_mj",
-    "headrace_flow_pu",
-    "upper_tank_head_pu",
-    "lower_tank_head_pu",
-    "tailrace_flow_pu",
-    "soft_limiter_active",
-    "power_clipped",
-    "fcr_clamped",
-];
-const VS_UNIT_CHANNELS: [[&str; 9]; 2] = [
-    [
-        "mech_power_u1_mw",
-        "guide_vane_u1_pu",
-        "head_u1_pu",
-        "flow_u1_pu",
-        "dp_si_u1_mw",
-        "dp_fcr_u1_mw",
-        "dp_ffr_u1_mw",
-        "dp_afrr_u1_mw",
-        "k_nu_u1",
-    ],
-    [
-        "mech_power_u2_mw",
-        "guide_vane_u2_pu",
-        "head_u2_pu",
-        "flow_u2_pu",
-        "dp_si_u2_mw",
-        "dp_fcr_u2_mw",
-        "dp_ffr_u2_mw",
-        "dp_afrr_u2_mw",
-        "k_nu_u2",
-    ],
-];
-
 impl VariableSpeedOnInfiniteBus {
     pub fn station(&self) -> &VariableSpeedStation {
         &self.station
@@ -197,82 +135,13 @@ impl CaseModel for VariableSpeedOnInfiniteBus {
     }
 
     fn channel_names(&self) -> Vec<&'static str> {
-        if self.station.unit_count() == 1 {
-            VS_SINGLE_CHANNELS.to_vec()
-        } else {
-            let mut v = VS_STATION_CHANNELS.to_vec();
-            v.extend(VS_UNIT_CHANNELS.iter().flatten());
-            v
-        }
+        self.station.channel_names()
     }
 
     fn signals(&self, t: f64, x: &[f64], extra: &mut [f64]) -> Signals {
         let nu_g = self.grid.nu_g(t);
-        let pb = self.rated_mw;
-        let mut us = [UnitSignals::default(); waterway::MAX_UNITS];
-        self.station.signals(t, x, nu_g, &mut us);
-        let n = self.station.unit_count();
-        let us = &us[..n];
-        let w = &x[self.station.waterway_offset()..];
-        let flag = |f: &dyn Fn(&UnitSignals) -> bool| if us.iter().any(f) { 1.0 } else { 0.0 };
-        let flags = [flag(&|s| s.soft_limiter_active), flag(&|s| s.clipped), flag(&|s| s.fcr_clamped)];
-        let ww = self.station.waterway();
-        let tanks = [ww.headrace_flow(w), w[waterway::H_U], w[waterway::H_L], ww.tailrace_flow(w)];
-        let energy = self.station.kinetic_energy(x) * pb;
-        if n == 1 {
-            let s = us[0];
-            let vals = [
-                s.p_m * pb,
-                s.y,
-                s.head,
-                s.q,
-                tanks[0],
-                tanks[1],
-                tanks[2],
-                tanks[3],
-                s.dp_si * pb,
-                s.dp_fcr * pb,
-                s.dp_ffr * pb,
-                s.dp_afrr * pb,
-                s.k_nu,
-                energy,
-                flags[0],
-                flags[1],
-                flags[2],
-            ];
-            extra[..vals.len()].copy_from_slice(&vals);
-        } else {
-            let head = [
-                us[0].p_e * pb,
-                us[0].nu * self.rated_rpm,
-                us[1].p_e * pb,
-                us[1].nu * self.rated_rpm,
-                (us[0].p_m + us[1].p_m) * pb,
-                energy,
-                tanks[0],
-                tanks[1],
-                tanks[2],
-                tanks[3],
-                flags[0],
-                flags[1],
-                flags[2],
-            ];
-            extra[..head.len()].copy_from_slice(&head);
-            for (k, s) in us.iter().enumerate() {
-                let vals =
-                    [s.p_m * pb, s.y, s.head, s.q, s.dp_si * pb, s.dp_fcr * pb, s.dp_ffr * pb, s.dp_afrr * pb, s.k_nu];
-                let at = head.len() + k * vals.len();
-                extra[at..at + vals.len()].copy_from_slice(&vals);
-            }
-        }
-        // Station speed: the speed whose kinetic energy on the station rating equals the sum
-        // of the rotors' (the unit's own speed for a single unit).
-        let mean_sq = us.iter().map(|s| s.nu * s.nu).sum::<f64>() / n as f64;
-        Signals {
-            frequency_hz: nu_g * self.grid.nominal_hz(),
-            power_mw: self.station.electrical_power(x) * pb,
-            speed_rpm: mean_sq.sqrt() * self.rated_rpm,
-        }
+        let (power_mw, speed_rpm) = self.station.trace_signals(t, x, nu_g, self.rated_mw, self.rated_rpm, extra);
+        Signals { frequency_hz: nu_g * self.grid.nominal_hz(), power_mw, speed_rpm }
     }
 }
 
@@ -352,9 +221,8 @@ pub fn build_case(unit: &UnitFile, profile: &ProfileFile, step_s: f64) -> Result
                     problems.push(Problem::new(
                         format!("unit.{key}"),
                         format!(
-                            "{tau} s is shorter than two integration steps (2 × suite.solver.step_s = {} s): \
-                             explicit RK4 cannot resolve it",
-                            2.0 * step_s
+                            "{tau} s is shorter than two integration steps (2 × {step_s} s, the suite's \
+                             solver.step_s or --step): explicit RK4 cannot resolve it"
                         ),
                     ));
                 }

@@ -354,6 +354,97 @@ impl VariableSpeedStation {
         }
     }
 
+    /// Names of the trace channels, each carrying its unit: per-unit power and speed columns
+    /// first for a station of two, then the internal signals.
+    pub fn channel_names(&self) -> Vec<&'static str> {
+        if self.n == 1 {
+            VS_SINGLE_CHANNELS.to_vec()
+        } else {
+            let mut v = VS_STATION_CHANNELS.to_vec();
+            v.extend(VS_UNIT_CHANNELS.iter().flatten());
+            v
+        }
+    }
+
+    /// Fills the channels of [`Self::channel_names`] (SI units, powers on `rated_mw`) and returns
+    /// the station's electrical power, MW, and its speed, rpm: the unit's own, or for a
+    /// station the speed whose kinetic energy on the summed rating equals the rotors' total.
+    pub fn trace_signals(
+        &self,
+        t: f64,
+        x: &[f64],
+        nu_g: f64,
+        rated_mw: f64,
+        rated_rpm: f64,
+        extra: &mut [f64],
+    ) -> (f64, f64) {
+        let pb = rated_mw;
+        let mut us = [UnitSignals::default(); MAX_UNITS];
+        self.signals(t, x, nu_g, &mut us);
+        let n = self.n;
+        let us = &us[..n];
+        let w = &x[WATERWAY..];
+        let flag = |f: &dyn Fn(&UnitSignals) -> bool| if us.iter().any(f) { 1.0 } else { 0.0 };
+        let flags = [flag(&|s| s.soft_limiter_active), flag(&|s| s.clipped), flag(&|s| s.fcr_clamped)];
+        let ww = &self.waterway;
+        let tanks = [ww.headrace_flow(w), w[waterway::H_U], w[waterway::H_L], ww.tailrace_flow(w)];
+        let energy = self.kinetic_energy(x) * pb;
+        if n == 1 {
+            let s = us[0];
+            let vals = [
+                s.p_m * pb,
+                s.y,
+                s.head,
+                s.q,
+                tanks[0],
+                tanks[1],
+                tanks[2],
+                tanks[3],
+                s.dp_si * pb,
+                s.dp_fcr * pb,
+                s.dp_ffr * pb,
+                s.dp_afrr * pb,
+                s.k_nu,
+                energy,
+                flags[0],
+                flags[1],
+                flags[2],
+            ];
+            extra[..vals.len()].copy_from_slice(&vals);
+        } else {
+            let head = [
+                us[0].p_e * pb,
+                us[0].nu * rated_rpm,
+                us[1].p_e * pb,
+                us[1].nu * rated_rpm,
+                (us[0].p_m + us[1].p_m) * pb,
+                energy,
+                tanks[0],
+                tanks[1],
+                tanks[2],
+                tanks[3],
+                flags[0],
+                flags[1],
+                flags[2],
+            ];
+            extra[..head.len()].copy_from_slice(&head);
+            for (k, s) in us.iter().enumerate() {
+                let vals =
+                    [s.p_m * pb, s.y, s.head, s.q, s.dp_si * pb, s.dp_fcr * pb, s.dp_ffr * pb, s.dp_afrr * pb, s.k_nu];
+                let at = head.len() + k * vals.len();
+                extra[at..at + vals.len()].copy_from_slice(&vals);
+            }
+        }
+        // No "-0" in a trace (a branch that is off multiplies by a zero gain).
+        for v in extra.iter_mut() {
+            *v += 0.0;
+        }
+        // Station speed: the speed whose kinetic energy on the station rating equals the sum
+        // of the rotors' (the unit's own speed for a single unit).
+        let mean_sq = us.iter().map(|s| s.nu * s.nu).sum::<f64>() / n as f64;
+        (self.electrical_power(x) * pb, mean_sq.sqrt() * rated_rpm)
+    }
+
     /// Kinetic energy of all rotors, pu·s (× P_b for MJ).
     pub fn kinetic_energy(&self, x: &[f64]) -> f64 {
         (0..self.n).map(|k| rotor::kinetic_energy_pu_s(self.units[k].tau_m_s, x[self.base(k) + NU])).sum()
@@ -393,6 +484,68 @@ impl VariableSpeedStation {
         out
     }
 }
+
+/// Trace channels of a single-unit station, in order.
+const VS_SINGLE_CHANNELS: [&str; 17] = [
+    "mech_power_mw",
+    "guide_vane_pu",
+    "head_pu",
+    "flow_pu",
+    "headrace_flow_pu",
+    "upper_tank_head_pu",
+    "lower_tank_head_pu",
+    "tailrace_flow_pu",
+    "dp_si_mw",
+    "dp_fcr_mw",
+    "dp_ffr_mw",
+    "dp_afrr_mw",
+    "k_nu",
+    "kinetic_energy_mj",
+    "soft_limiter_active",
+    "power_clipped",
+    "fcr_clamped",
+];
+
+/// Station-level channels of a two-unit station, then per-unit ones.
+const VS_STATION_CHANNELS: [&str; 13] = [
+    "power_u1_mw",
+    "speed_u1_rpm",
+    "power_u2_mw",
+    "speed_u2_rpm",
+    "mech_power_mw",
+    "kinetic_energy_mj",
+    "headrace_flow_pu",
+    "upper_tank_head_pu",
+    "lower_tank_head_pu",
+    "tailrace_flow_pu",
+    "soft_limiter_active",
+    "power_clipped",
+    "fcr_clamped",
+];
+const VS_UNIT_CHANNELS: [[&str; 9]; 2] = [
+    [
+        "mech_power_u1_mw",
+        "guide_vane_u1_pu",
+        "head_u1_pu",
+        "flow_u1_pu",
+        "dp_si_u1_mw",
+        "dp_fcr_u1_mw",
+        "dp_ffr_u1_mw",
+        "dp_afrr_u1_mw",
+        "k_nu_u1",
+    ],
+    [
+        "mech_power_u2_mw",
+        "guide_vane_u2_pu",
+        "head_u2_pu",
+        "flow_u2_pu",
+        "dp_si_u2_mw",
+        "dp_fcr_u2_mw",
+        "dp_ffr_u2_mw",
+        "dp_afrr_u2_mw",
+        "k_nu_u2",
+    ],
+];
 
 /// Bisection for the root of an increasing function on [lo, hi].
 fn bisect(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> Option<f64> {

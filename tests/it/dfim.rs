@@ -575,6 +575,8 @@ fn bad_variable_speed_units_are_rejected_with_exit_2() {
         &["controller.tau_d_s", "shorter than two integration steps"],
     );
     rejects(&format!("{kd8}\n[governor.extra]\n"), "0.001", &["governor"]);
+    let fixed = std::fs::read_to_string(repo().join("test-profiles/units/frades2-fixed-speed.toml")).unwrap();
+    rejects(&format!("{fixed}\n[fcr]\nenabled = true\n"), "0.001", &["fcr", "variable-speed model"]);
     rejects(&format!("{kd8}\n[fcr]\nenabled = true\nunknown_key = 1\n"), "0.001", &["unknown_key"]);
 }
 
