@@ -329,6 +329,8 @@ impl VariableSpeedStation {
             let b = self.base(k);
             x[b + Y] = self.units[k].governor.clamp_opening(x[b + Y]);
             x[b + NU] = x[b + NU].max(MIN_SPEED_PU);
+            let c = &self.units[k].converter;
+            x[b + PE] = x[b + PE].clamp(c.p_min, c.p_max);
             self.units[k].ffr.after_step(t, u);
         }
     }
@@ -624,4 +626,69 @@ fn solve_operating_points(
         }
     }
     Ok(points)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::{integrate, Dynamics, StepGrid};
+
+    fn frades(kd: f64) -> VariableSpeedStation {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("test-profiles/units/frades2-dfim-kd8.toml");
+        let text = std::fs::read_to_string(path).unwrap().replace("kd_s = 8.0", &format!("kd_s = {kd}"));
+        VariableSpeedStation::from_unit(&toml::from_str(&text).unwrap()).unwrap()
+    }
+
+    /// The islanded use of model-spec §9.2 (Level A, P_mg constant, D_L = 0): the same station
+    /// with ν_g as a grid state, τ_g·ν_g·dν_g/dt = P_mg − P_L + P_e (pu of the grid rating).
+    struct Island {
+        station: VariableSpeedStation,
+        s_g: f64,
+        tau_g: f64,
+        step: f64,
+        p_e0: f64,
+    }
+
+    impl Dynamics for Island {
+        fn dim(&self) -> usize {
+            self.station.dim() + 1
+        }
+        fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+            let g = self.station.dim();
+            let nu_g = x[g];
+            self.station.derivatives(t, &x[..g], nu_g, &mut dx[..g]);
+            let load = if t >= 1.0 { self.step } else { 0.0 };
+            let frades = (self.station.electrical_power(&x[..g]) - self.p_e0) / self.s_g;
+            dx[g] = (frades - load) / (self.tau_g * nu_g);
+        }
+        fn after_step(&mut self, t: f64, x: &mut [f64]) {
+            let g = self.station.dim();
+            let nu_g = x[g];
+            self.station.after_step(t, &mut x[..g], nu_g);
+        }
+    }
+
+    #[test]
+    fn the_station_runs_on_a_grid_whose_speed_is_a_state() {
+        // 4.4 GW on the 400 MW base = 11 pu, τ_g = 7.9 s, +20 % load step at 1 s (model-spec §9).
+        let run = |kd: f64| {
+            let station = frades(kd);
+            let p_e0 = station.electrical_power(&station.initial_state());
+            let mut sys = Island { station, s_g: 11.0, tau_g: 7.9, step: 0.2, p_e0 };
+            let mut x = sys.station.initial_state();
+            x.push(1.0);
+            let grid = StepGrid::new(2.0, 1e-3, &[1.0]);
+            let mut f = Vec::new();
+            integrate(&mut sys, &mut x, &grid, |t, x| f.push((t, x[x.len() - 1])));
+            (f, sys.station.electrical_power(&x[..x.len() - 1]) - p_e0)
+        };
+        let (f0, dp0) = run(0.0);
+        let (f8, dp8) = run(8.0);
+        // X-Val: model-spec V5 analytic anchor: initial RoCoF = −ΔP/(τ_g S_g)·50 = −1.266 Hz/s.
+        let slope = |f: &[(f64, f64)]| (f[1050].1 - f[1001].1) / (f[1050].0 - f[1001].0) * 50.0;
+        assert!((slope(&f0) + 1.266).abs() < 2e-3, "{}", slope(&f0));
+        // K_d = 8 injects and slows the fall; K_d = 0 leaves the power untouched.
+        assert!(dp0.abs() < 1e-12 && dp8 > 0.1, "{dp0} {dp8}");
+        assert!(f8.last().unwrap().1 > f0.last().unwrap().1);
+    }
 }

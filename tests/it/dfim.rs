@@ -480,6 +480,26 @@ fn ffr_delivers_its_step_once_on_under_frequency() {
 }
 
 #[test]
+fn afrr_ramps_the_setpoint_and_the_governor_follows_via_speed() {
+    // model-spec §7.4: P_0(t) = P_0 + ΔP_aFRR(t), rate-limited; the turbine governor follows via
+    // speed. +40 MW over 10 s from t = 1 s on a steady grid.
+    let unit = unit_with(
+        "frades2-dfim-kd8",
+        &[],
+        "\n[afrr]\nenabled = true\nstart_s = 1.0\nchange_mw = 40.0\nfull_activation_s = 10.0\n",
+    );
+    let tr = simulate(&unit, &profile("[[0.0, 0.0], [60.0, 0.0]]", 60.0), 1e-3);
+    let t = tr.time_s();
+    assert!((interpolate(t, col(&tr, "dp_afrr_mw"), 6.0) - 20.0).abs() < 1e-9);
+    assert!((interpolate(t, &dp(&tr), 6.0) - 20.0).abs() < 0.5, "the converter follows within τ_c");
+    let pm = col(&tr, "mech_power_mw");
+    assert!((pm[pm.len() - 1] - 320.0).abs() < 0.5, "the governor delivers it: {}", pm[pm.len() - 1]);
+    let n = tr.speed_rpm().unwrap();
+    assert!(n.iter().copied().fold(f64::INFINITY, f64::min) < 364.0, "the rotor bridges the ramp");
+    assert!((n[n.len() - 1] - 365.0).abs() < 0.3, "{}", n[n.len() - 1]);
+}
+
+#[test]
 fn a_60_hz_unit_of_another_rating_scores_from_its_file_alone() {
     // 250 MW, 60 Hz, 7 pole pairs (514.29 rpm base), its own band, τ_m and K_d.
     let text = r#"
