@@ -194,7 +194,10 @@ mod tests {
             .unwrap()
             .with_speed(n)
             .unwrap()
-            .with_channel(SOFT_LIMITER_CHANNEL, t.iter().map(|&x| f64::from(u8::from(x >= 4.0 && x < 6.0))).collect())
+            .with_channel(
+                SOFT_LIMITER_CHANNEL,
+                t.iter().map(|&x| f64::from(u8::from((4.0..6.0).contains(&x)))).collect(),
+            )
             .unwrap();
         let f = case_flags(&tr, &unit());
         assert_eq!(f.speed_limit_violations.len(), 1);

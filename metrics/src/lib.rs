@@ -9,6 +9,8 @@
 //! so a field recording and a model run are scored by identical code. Metrics that do not
 //! apply, or that the data cannot support, are `None` (serialised as `null`), never `0` or NaN.
 
+pub mod compare;
+pub mod detect;
 pub mod flags;
 pub mod numeric;
 pub mod oscillation;
@@ -19,7 +21,9 @@ pub mod verdict;
 pub mod window;
 
 pub use flags::{case_flags, CaseFlags};
-pub use scorecard::{CaseScore, Scorecard, ToolInfo, WindowScore};
+pub use scorecard::{
+    CaseScore, DataQuality, DetectedEvent, QualityCheck, QualityStatus, Scorecard, ToolInfo, WindowScore,
+};
 pub use trace::{Trace, TraceError};
 pub use verdict::{Comparison, Thresholds, Verdict};
 pub use window::{score_window, windows_from_deviation, Baseline, UnitDeclaration, Window, WindowKind};

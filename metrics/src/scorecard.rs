@@ -22,6 +22,10 @@ pub struct Scorecard {
     pub suite: String,
     pub pass: bool,
     pub cases: Vec<CaseScore>,
+    /// Cases set against a reference case on the same event (a variable-speed unit against the
+    /// synchronous machine, as the paper's islanded experiment does).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub comparisons: Vec<crate::compare::ReferenceComparison>,
 }
 
 /// One unit × profile.
@@ -36,6 +40,57 @@ pub struct CaseScore {
     /// Limiter activity and limit violations over the whole case (absent in older scores).
     #[serde(default)]
     pub flags: CaseFlags,
+    /// For a measured or imported trace (`score`): where it came from and what the data-quality
+    /// checks found. Absent for simulated cases.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub data_quality: Option<DataQuality>,
+}
+
+/// The data-quality record of an imported trace. Fatal findings never get here: they stop the
+/// command with exit 2 and a message naming the file and line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DataQuality {
+    /// The trace file as given on the command line.
+    pub source: String,
+    /// `csv`, `comtrade-1999-ascii`, `comtrade-2013-binary32`, …
+    pub format: String,
+    pub samples: usize,
+    /// Median sample rate, samples per second.
+    pub sample_rate_hz: Option<f64>,
+    /// `profile <id>` or `detected`.
+    pub windows_from: String,
+    pub checks: Vec<QualityCheck>,
+    /// The RoCoF events found in the frequency when no profile was given.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub events: Vec<DetectedEvent>,
+}
+
+/// One data-quality check and its outcome, in words.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct QualityCheck {
+    pub check: String,
+    pub status: QualityStatus,
+    pub detail: String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum QualityStatus {
+    Pass,
+    Warn,
+}
+
+/// A frequency ramp found by [`crate::detect::detect_events`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DetectedEvent {
+    pub start_s: f64,
+    pub end_s: f64,
+    /// Slope of the piecewise-linear fit over the ramp.
+    pub rocof_fit_hz_per_s: f64,
+    /// Largest sliding-window RoCoF (centred 250 ms / 500 ms least-squares windows) inside the
+    /// ramp, signed; `null` where the ramp is too short or too near the trace's ends.
+    pub rocof_250ms_hz_per_s: Option<f64>,
+    pub rocof_500ms_hz_per_s: Option<f64>,
 }
 
 /// Metrics of one scoring window.
@@ -65,6 +120,28 @@ pub struct WindowScore {
     pub energy_hydraulic_mj: Option<f64>,
     pub oscillation_hz: Option<f64>,
     pub damping_ratio: Option<f64>,
+    /// Load steps: slope of the frequency over the first 50 ms after the step.
+    #[serde(default)]
+    pub rocof_initial_hz_per_s: Option<f64>,
+    /// Load steps: (f(t_s + 0.5 s) − f_pre) / 0.5 s.
+    #[serde(default)]
+    pub rocof_500ms_hz_per_s: Option<f64>,
+    /// Load steps: (f(t_s + 1 s) − f_pre) / 1 s.
+    #[serde(default)]
+    pub rocof_1s_hz_per_s: Option<f64>,
+    /// Load increase: lowest frequency after the step, and when (trace time).
+    #[serde(default)]
+    pub nadir_hz: Option<f64>,
+    #[serde(default)]
+    pub nadir_time_s: Option<f64>,
+    /// Load loss: highest frequency after the step, and when (trace time).
+    #[serde(default)]
+    pub zenith_hz: Option<f64>,
+    #[serde(default)]
+    pub zenith_time_s: Option<f64>,
+    /// Load steps: the unit's mean ΔP over the window as a fraction of the load step.
+    #[serde(default)]
+    pub share_of_step: Option<f64>,
     /// Why a metric is null, in words.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
@@ -94,6 +171,14 @@ impl WindowScore {
             energy_hydraulic_mj: None,
             oscillation_hz: None,
             damping_ratio: None,
+            rocof_initial_hz_per_s: None,
+            rocof_500ms_hz_per_s: None,
+            rocof_1s_hz_per_s: None,
+            nadir_hz: None,
+            nadir_time_s: None,
+            zenith_hz: None,
+            zenith_time_s: None,
+            share_of_step: None,
             notes: Vec::new(),
         }
     }
@@ -119,12 +204,20 @@ impl WindowScore {
             "energy_hydraulic_mj" => self.energy_hydraulic_mj,
             "oscillation_hz" => self.oscillation_hz,
             "damping_ratio" => self.damping_ratio,
+            "rocof_initial_hz_per_s" => self.rocof_initial_hz_per_s,
+            "rocof_500ms_hz_per_s" => self.rocof_500ms_hz_per_s,
+            "rocof_1s_hz_per_s" => self.rocof_1s_hz_per_s,
+            "nadir_hz" => self.nadir_hz,
+            "nadir_time_s" => self.nadir_time_s,
+            "zenith_hz" => self.zenith_hz,
+            "zenith_time_s" => self.zenith_time_s,
+            "share_of_step" => self.share_of_step,
             _ => return None,
         })
     }
 
     /// Names of all metrics, in `scores.json` order.
-    pub const METRICS: [&'static str; 18] = [
+    pub const METRICS: [&'static str; 26] = [
         "rocof_hz_per_s",
         "mean_dp_mw",
         "predicted_dp_mw",
@@ -143,6 +236,14 @@ impl WindowScore {
         "energy_hydraulic_mj",
         "oscillation_hz",
         "damping_ratio",
+        "rocof_initial_hz_per_s",
+        "rocof_500ms_hz_per_s",
+        "rocof_1s_hz_per_s",
+        "nadir_hz",
+        "nadir_time_s",
+        "zenith_hz",
+        "zenith_time_s",
+        "share_of_step",
     ];
 }
 

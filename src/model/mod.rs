@@ -15,12 +15,13 @@ pub mod synchronous;
 pub mod variable_speed;
 pub mod waterway;
 
-use crate::config::profile::GridSection;
+use crate::config::profile::{GridSection, IslandGrid, IslandLevel};
 use crate::config::unit::{MachineModel, Technology};
 use crate::config::{ProfileFile, UnitFile};
 use crate::error::Problem;
 use crate::solver::Dynamics;
 use grid::infinite::FrequencyProfile;
+use grid::island::{AggregatedIsland, IslandParams, NetworkIsland};
 use synchronous::{Damping, SyncMachine, SyncParams};
 use variable_speed::VariableSpeedStation;
 
@@ -46,110 +47,239 @@ pub trait CaseModel: Dynamics {
     }
 }
 
-/// A fixed-speed synchronous machine on an infinite bus with imposed frequency.
-pub struct SyncOnInfiniteBus {
-    machine: SyncMachine,
-    grid: FrequencyProfile,
-    rated_mw: f64,
-    rated_rpm: f64,
+/// Power and speed bases that turn a unit's per-unit signals into MW and rpm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bases {
+    pub power_mw: f64,
+    pub speed_rpm: f64,
 }
 
-impl Dynamics for SyncOnInfiniteBus {
-    fn dim(&self) -> usize {
-        self.machine.dim()
-    }
-
-    fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        self.machine.derivatives(x, self.grid.nu_g(t), dx);
-    }
-}
-
-impl CaseModel for SyncOnInfiniteBus {
-    fn initial_state(&self) -> Vec<f64> {
-        self.machine.initial_state()
-    }
-
-    fn channel_names(&self) -> Vec<&'static str> {
-        let mut names = vec!["rotor_angle_deg", "mech_power_mw", "damping_power_mw", "kinetic_energy_mj"];
-        if self.machine.params().model == MachineModel::OneAxis {
-            names.push("eq_transient_pu");
-        }
-        names
-    }
-
-    fn signals(&self, t: f64, x: &[f64], extra: &mut [f64]) -> Signals {
-        let nu_g = self.grid.nu_g(t);
-        let pb = self.rated_mw;
-        extra[0] = x[synchronous::DELTA].to_degrees();
-        extra[1] = self.machine.mechanical_power(x) * pb;
-        extra[2] = self.machine.damping_power(x, nu_g) * pb;
-        extra[3] = rotor::kinetic_energy_pu_s(self.machine.params().tau_m_s, x[synchronous::NU]) * pb;
-        if self.machine.params().model == MachineModel::OneAxis {
-            extra[4] = x[synchronous::EQ];
-        }
-        Signals {
-            frequency_hz: nu_g * self.grid.nominal_hz(),
-            power_mw: self.machine.electrical_power(x, nu_g) * pb,
-            speed_rpm: x[synchronous::NU] * self.rated_rpm,
-        }
-    }
-
+/// A unit seen from its terminal: given the grid speed ν_g it computes its own dynamics and the
+/// power it delivers. Grids wrap it: the infinite bus with ν_g(t) from the profile, the
+/// aggregated island with ν_g as a grid state.
+pub trait BusUnit {
+    fn dim(&self) -> usize;
+    fn initial_state(&self) -> Vec<f64>;
+    fn derivatives(&self, t: f64, x: &[f64], nu_g: f64, dx: &mut [f64]);
+    /// Clamps and discrete transitions after a completed step.
+    fn after_step(&mut self, _t: f64, _x: &mut [f64], _nu_g: f64) {}
+    /// Electrical power delivered to the grid, per unit of the unit's power base.
+    fn electrical_power_pu(&self, x: &[f64], nu_g: f64) -> f64;
+    /// Rotor speed, per unit of the unit's speed base.
+    fn speed_pu(&self, x: &[f64]) -> f64;
+    /// Names of the unit's internal trace signals, each carrying its unit.
+    fn channel_names(&self) -> Vec<&'static str>;
+    /// The internal signals at time t, in `channel_names` order.
+    fn record(&self, t: f64, x: &[f64], nu_g: f64, bases: Bases, extra: &mut [f64]);
+    /// Analytic natural frequency of the unit's electromechanical mode against a stiff bus, Hz.
     fn natural_frequency_hz(&self) -> Option<f64> {
-        Some(self.machine.natural_frequency_rad_s() / (2.0 * std::f64::consts::PI))
+        None
     }
 }
 
-/// A variable-speed station (one or two DFIM units on their waterway) on an infinite bus with
-/// imposed frequency.
-pub struct VariableSpeedOnInfiniteBus {
-    station: VariableSpeedStation,
-    grid: FrequencyProfile,
-    rated_mw: f64,
-    rated_rpm: f64,
+/// A unit on an infinite bus with imposed frequency (model-spec §8.5).
+pub struct InfiniteBus<U> {
+    pub unit: U,
+    pub grid: FrequencyProfile,
+    pub bases: Bases,
 }
 
-impl VariableSpeedOnInfiniteBus {
-    pub fn station(&self) -> &VariableSpeedStation {
-        &self.station
-    }
-}
-
-impl Dynamics for VariableSpeedOnInfiniteBus {
+impl<U: BusUnit> Dynamics for InfiniteBus<U> {
     fn dim(&self) -> usize {
-        self.station.dim()
+        self.unit.dim()
     }
 
     fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        self.station.derivatives(t, x, self.grid.nu_g(t), dx);
+        self.unit.derivatives(t, x, self.grid.nu_g(t), dx);
     }
 
     fn after_step(&mut self, t: f64, x: &mut [f64]) {
         let nu_g = self.grid.nu_g(t);
-        self.station.after_step(t, x, nu_g);
+        self.unit.after_step(t, x, nu_g);
     }
 }
 
-impl CaseModel for VariableSpeedOnInfiniteBus {
+impl<U: BusUnit> CaseModel for InfiniteBus<U> {
     fn initial_state(&self) -> Vec<f64> {
-        self.station.initial_state()
+        self.unit.initial_state()
     }
 
     fn channel_names(&self) -> Vec<&'static str> {
-        self.station.channel_names()
+        self.unit.channel_names()
     }
 
     fn signals(&self, t: f64, x: &[f64], extra: &mut [f64]) -> Signals {
         let nu_g = self.grid.nu_g(t);
-        let (power_mw, speed_rpm) = self.station.trace_signals(t, x, nu_g, self.rated_mw, self.rated_rpm, extra);
-        Signals { frequency_hz: nu_g * self.grid.nominal_hz(), power_mw, speed_rpm }
+        self.unit.record(t, x, nu_g, self.bases, extra);
+        Signals {
+            frequency_hz: nu_g * self.grid.nominal_hz(),
+            power_mw: self.unit.electrical_power_pu(x, nu_g) * self.bases.power_mw,
+            speed_rpm: self.unit.speed_pu(x) * self.bases.speed_rpm,
+        }
+    }
+
+    fn natural_frequency_hz(&self) -> Option<f64> {
+        self.unit.natural_frequency_hz()
     }
 }
 
 /// Largest |dx/dt| accepted at the initial state (model-spec §10).
 pub const MAX_INITIAL_DERIVATIVE: f64 = 1e-9;
 
+/// The fixed-speed machine of a unit file, with the step-size check of its mode.
+fn sync_machine(unit: &UnitFile, step_s: f64, problems: &mut Vec<Problem>) -> SyncMachine {
+    let section = unit.machine();
+    let params = SyncParams::from_section(
+        &section,
+        unit.rated_power_mw,
+        unit.nominal_frequency_hz,
+        unit.tau_m_s,
+        unit.initial_power_mw,
+    );
+    let damping = match (section.damping_ratio, section.damping_pu) {
+        (_, Some(d)) => Damping::Coefficient(d),
+        (Some(z), None) => Damping::Ratio(z),
+        (None, None) => Damping::Ratio(crate::config::unit::MachineSection::DEFAULT_DAMPING_RATIO),
+    };
+    let machine = SyncMachine::new(params, damping);
+    let omega_n = machine.natural_frequency_rad_s();
+    if !omega_n.is_finite() || omega_n <= 0.0 {
+        problems.push(Problem::new(
+            "unit.initial_power_mw",
+            format!("no stable operating point at {} MW with this machine data", unit.initial_power_mw),
+        ));
+    } else if omega_n * step_s > 0.2 {
+        problems.push(Problem::new(
+            "suite.solver.step_s",
+            format!(
+                "step {step_s} s is too long for the {:.2} Hz electromechanical mode of unit `{}` (needs ≤ {:.4} s)",
+                omega_n / (2.0 * std::f64::consts::PI),
+                unit.id,
+                0.2 / omega_n
+            ),
+        ));
+    }
+    machine
+}
+
+/// The variable-speed station of a unit file, with the step-size checks of model-spec §11.
+fn variable_speed_station(unit: &UnitFile, step_s: f64, problems: &mut Vec<Problem>) -> Option<VariableSpeedStation> {
+    let station = match VariableSpeedStation::from_unit(unit) {
+        Ok(s) => s,
+        Err(mut p) => {
+            problems.append(&mut p);
+            return None;
+        }
+    };
+    // Never integrate a time constant shorter than two steps explicitly.
+    for (key, tau) in station.time_constants() {
+        if tau < 2.0 * step_s {
+            problems.push(Problem::new(
+                format!("unit.{key}"),
+                format!(
+                    "{tau} s is shorter than two integration steps (2 × {step_s} s, the suite's solver.step_s \
+                     or --step): explicit RK4 cannot resolve it"
+                ),
+            ));
+        }
+    }
+    Some(station)
+}
+
+fn bases(unit: &UnitFile) -> Bases {
+    Bases { power_mw: unit.rated_power_mw, speed_rpm: unit.rated_speed_rpm }
+}
+
+/// A unit on an islanded grid: the network level for a fixed-speed machine, the aggregated level
+/// for a converter-interfaced unit. `None` when the combination cannot be built (the reasons are
+/// in `problems`).
+fn island_case(
+    unit: &UnitFile,
+    g: &IslandGrid,
+    step_s: f64,
+    problems: &mut Vec<Problem>,
+) -> Option<Box<dyn CaseModel>> {
+    let unit_mw = unit.rated_power_mw * unit.unit_count() as f64;
+    if g.rated_power_mw <= unit_mw {
+        problems.push(Problem::new(
+            "profile.grid.rated_power_mw",
+            format!(
+                "the grid ({} MW) must be larger than the unit `{}` ({} MW) it is scored on",
+                g.rated_power_mw, unit.id, unit_mw
+            ),
+        ));
+        return None;
+    }
+    let params = IslandParams::new(g, unit.rated_power_mw, unit.nominal_frequency_hz);
+    match (unit.technology, g.level) {
+        (Technology::FixedSpeed, IslandLevel::Auto | IslandLevel::Network) => {
+            let machine = sync_machine(unit, step_s, problems);
+            if machine.params().model != MachineModel::Classical {
+                problems.push(Problem::new(
+                    "unit.machine.model",
+                    "on the islanded network only the classical machine model is available",
+                ));
+                return None;
+            }
+            let q0 = unit.machine().initial_reactive_mvar / unit.rated_power_mw;
+            let net = NetworkIsland::new(machine, params, bases(unit), unit.initial_power_mw / unit.rated_power_mw, q0);
+            if !net.post_step_solvable() {
+                problems.push(Problem::new(
+                    "profile.grid.load_step_pu",
+                    format!(
+                        "the network cannot carry the load after a step of {} pu: the bus voltage collapses",
+                        g.load_step_pu
+                    ),
+                ));
+            }
+            let f_n = net.inter_machine_frequency_hz();
+            if 2.0 * std::f64::consts::PI * f_n * step_s > 0.2 {
+                problems.push(Problem::new(
+                    "suite.solver.step_s",
+                    format!("step {step_s} s is too long for the {f_n:.2} Hz inter-machine mode"),
+                ));
+            }
+            Some(Box::new(net))
+        }
+        (Technology::FixedSpeed, IslandLevel::Aggregated) => {
+            problems.push(Problem::new(
+                "profile.grid.level",
+                "a fixed-speed machine's power follows its angle against the grid: use level = \"network\" (or \"auto\")",
+            ));
+            None
+        }
+        (Technology::VariableSpeed, IslandLevel::Auto | IslandLevel::Aggregated) => {
+            let station = variable_speed_station(unit, step_s, problems)?;
+            Some(Box::new(AggregatedIsland::new(station, params, bases(unit))))
+        }
+        (Technology::VariableSpeed, IslandLevel::Network) => {
+            problems.push(Problem::new(
+                "profile.grid.level",
+                "a variable-speed unit sees only the grid frequency: use level = \"aggregated\" (or \"auto\"); the \
+                 network level models a fixed-speed machine's angle",
+            ));
+            None
+        }
+    }
+}
+
+/// The imposed frequency of an infinite-grid profile, checked against the unit's nominal.
+fn infinite_grid(g: &crate::config::profile::InfiniteGrid, f0: f64, problems: &mut Vec<Problem>) -> FrequencyProfile {
+    let grid = FrequencyProfile::new(&g.deviation_hz, f0);
+    if grid.max_abs_deviation_hz() >= 0.5 * f0 {
+        problems.push(Problem::new(
+            "profile.grid.deviation_hz",
+            format!(
+                "a deviation of {} Hz is half the unit's {f0} Hz nominal frequency or more",
+                grid.max_abs_deviation_hz()
+            ),
+        ));
+    }
+    grid
+}
+
 /// Assembles a unit and a profile into a model. Problems are keyed by the file they concern:
-/// `unit.<key>` or `profile.<key>`.
+/// `unit.<key>`, `profile.<key>` or `suite.<key>`.
 pub fn build_case(unit: &UnitFile, profile: &ProfileFile, step_s: f64) -> Result<Box<dyn CaseModel>, Vec<Problem>> {
     let mut problems = Vec::new();
     let f0 = unit.nominal_frequency_hz;
@@ -161,78 +291,22 @@ pub fn build_case(unit: &UnitFile, profile: &ProfileFile, step_s: f64) -> Result
             ));
         }
     }
-    let GridSection::Infinite(g) = &profile.grid;
-    let grid = FrequencyProfile::new(&g.deviation_hz, f0);
-    if grid.max_abs_deviation_hz() >= 0.5 * f0 {
-        problems.push(Problem::new(
-            "profile.grid.deviation_hz",
-            format!(
-                "a deviation of {} Hz is half the unit's {f0} Hz nominal frequency or more",
-                grid.max_abs_deviation_hz()
-            ),
-        ));
-    }
-    let model: Box<dyn CaseModel> = match unit.technology {
-        Technology::FixedSpeed => {
-            let section = unit.machine();
-            let params =
-                SyncParams::from_section(&section, unit.rated_power_mw, f0, unit.tau_m_s, unit.initial_power_mw);
-            let damping = match (section.damping_ratio, section.damping_pu) {
-                (_, Some(d)) => Damping::Coefficient(d),
-                (Some(z), None) => Damping::Ratio(z),
-                (None, None) => Damping::Ratio(crate::config::unit::MachineSection::DEFAULT_DAMPING_RATIO),
-            };
-            let machine = SyncMachine::new(params, damping);
-            let omega_n = machine.natural_frequency_rad_s();
-            if !omega_n.is_finite() || omega_n <= 0.0 {
-                problems.push(Problem::new(
-                    "unit.initial_power_mw",
-                    format!("no stable operating point at {} MW with this machine data", unit.initial_power_mw),
-                ));
-            } else if omega_n * step_s > 0.2 {
-                problems.push(Problem::new(
-                    "suite.solver.step_s",
-                    format!(
-                        "step {step_s} s is too long for the {:.2} Hz electromechanical mode of unit `{}` (needs ≤ {:.4} s)",
-                        omega_n / (2.0 * std::f64::consts::PI),
-                        unit.id,
-                        0.2 / omega_n
-                    ),
-                ));
-            }
-            Box::new(SyncOnInfiniteBus {
-                machine,
-                grid,
-                rated_mw: unit.rated_power_mw,
-                rated_rpm: unit.rated_speed_rpm,
-            })
+    let model: Box<dyn CaseModel> = match (&profile.grid, unit.technology) {
+        (GridSection::Infinite(g), Technology::FixedSpeed) => {
+            let grid = infinite_grid(g, f0, &mut problems);
+            let machine = sync_machine(unit, step_s, &mut problems);
+            Box::new(InfiniteBus { unit: machine, grid, bases: bases(unit) })
         }
-        Technology::VariableSpeed => {
-            let station = match VariableSpeedStation::from_unit(unit) {
-                Ok(s) => s,
-                Err(mut p) => {
-                    problems.append(&mut p);
-                    return Err(problems);
-                }
-            };
-            // model-spec §11: never integrate a time constant shorter than two steps explicitly.
-            for (key, tau) in station.time_constants() {
-                if tau < 2.0 * step_s {
-                    problems.push(Problem::new(
-                        format!("unit.{key}"),
-                        format!(
-                            "{tau} s is shorter than two integration steps (2 × {step_s} s, the suite's \
-                             solver.step_s or --step): explicit RK4 cannot resolve it"
-                        ),
-                    ));
-                }
+        (GridSection::Island(g), _) => match island_case(unit, g, step_s, &mut problems) {
+            Some(m) => m,
+            None => return Err(problems),
+        },
+        (GridSection::Infinite(g), Technology::VariableSpeed) => {
+            let grid = infinite_grid(g, f0, &mut problems);
+            match variable_speed_station(unit, step_s, &mut problems) {
+                Some(station) => Box::new(InfiniteBus { unit: station, grid, bases: bases(unit) }),
+                None => return Err(problems),
             }
-            Box::new(VariableSpeedOnInfiniteBus {
-                station,
-                grid,
-                rated_mw: unit.rated_power_mw,
-                rated_rpm: unit.rated_speed_rpm,
-            })
         }
     };
     if !problems.is_empty() {

@@ -549,6 +549,43 @@ const VS_UNIT_CHANNELS: [[&str; 9]; 2] = [
     ],
 ];
 
+impl super::BusUnit for VariableSpeedStation {
+    fn dim(&self) -> usize {
+        VariableSpeedStation::dim(self)
+    }
+
+    fn initial_state(&self) -> Vec<f64> {
+        VariableSpeedStation::initial_state(self)
+    }
+
+    fn derivatives(&self, t: f64, x: &[f64], nu_g: f64, dx: &mut [f64]) {
+        VariableSpeedStation::derivatives(self, t, x, nu_g, dx);
+    }
+
+    fn after_step(&mut self, t: f64, x: &mut [f64], nu_g: f64) {
+        VariableSpeedStation::after_step(self, t, x, nu_g);
+    }
+
+    /// Station total, pu of one machine's rating.
+    fn electrical_power_pu(&self, x: &[f64], _nu_g: f64) -> f64 {
+        self.electrical_power(x)
+    }
+
+    /// The unit's speed; for a station, the speed of equal total kinetic energy.
+    fn speed_pu(&self, x: &[f64]) -> f64 {
+        let sum: f64 = (0..self.n).map(|k| x[self.base(k) + NU] * x[self.base(k) + NU]).sum();
+        (sum / self.n as f64).sqrt()
+    }
+
+    fn channel_names(&self) -> Vec<&'static str> {
+        VariableSpeedStation::channel_names(self)
+    }
+
+    fn record(&self, t: f64, x: &[f64], nu_g: f64, bases: super::Bases, extra: &mut [f64]) {
+        self.trace_signals(t, x, nu_g, bases.power_mw, bases.speed_rpm, extra);
+    }
+}
+
 /// Bisection for the root of an increasing function on [lo, hi].
 fn bisect(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> Option<f64> {
     let (flo, fhi) = (f(lo), f(hi));
@@ -679,7 +716,7 @@ mod tests {
             x.push(1.0);
             let grid = StepGrid::new(2.0, 1e-3, &[1.0]);
             let mut f = Vec::new();
-            integrate(&mut sys, &mut x, &grid, |t, x| f.push((t, x[x.len() - 1])));
+            integrate(&mut sys, &mut x, &grid, |_, t, x| f.push((t, x[x.len() - 1])));
             (f, sys.station.electrical_power(&x[..x.len() - 1]) - p_e0)
         };
         let (f0, dp0) = run(0.0);

@@ -379,7 +379,7 @@ mod tests {
         let mut crossings = Vec::new();
         let mut prev = 0.01;
         let mut sys = sys;
-        integrate(&mut sys, &mut x, &grid, |t, x| {
+        integrate(&mut sys, &mut x, &grid, |_, t, x| {
             let v = x[end] - 1.0;
             if prev > 0.0 && v <= 0.0 {
                 crossings.push(t);

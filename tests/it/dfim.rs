@@ -291,7 +291,7 @@ fn v6_flat_start_holds_every_state_for_100_s() {
         let mut x = model.initial_state();
         let x0 = x.clone();
         let grid = inertia_score::solver::StepGrid::new(100.0, 1e-3, &[]);
-        inertia_score::solver::integrate(model.as_mut(), &mut x, &grid, |_, _| {});
+        inertia_score::solver::integrate(model.as_mut(), &mut x, &grid, |_, _, _| {});
         let drift = x.iter().zip(&x0).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         // X-Val: model-spec V6.1: no state drifts more than 1e-7 over 100 s.
         assert!(drift < 1e-7, "{id}: drift {drift:e}");
@@ -601,6 +601,43 @@ fn bad_variable_speed_units_are_rejected_with_exit_2() {
 }
 
 #[test]
+fn v5_islanded_grid_level_a_matches_the_reference() {
+    // X-Val: model-spec V5 (REF): +20 % step, Level A, D_L = 0, DFIM at 280 MW:
+    // (K_d, RoCoF initial, mean 0–0.5 s, mean 0–1 s, ΔP peak, ν_min, nadir).
+    let rows = [
+        ("frades2-dfim-kd0", -1.266, -1.241, -1.170, 0.0, 365.0, 47.74),
+        ("frades2-dfim-kd4", -1.260, -1.199, -1.126, 37.2, 359.2, 47.77),
+        ("frades2-dfim-kd8", -1.253, -1.159, -1.085, 71.5, 353.5, 47.81),
+    ];
+    let p = bundled_profile("island-load-plus20");
+    for (u, initial, half, one, peak, n_min, nadir) in rows {
+        let tr = simulate(&bundled_unit(u), &p, 1e-3);
+        let (t, f) = (tr.time_s(), tr.frequency_hz());
+        let at = |s: f64| interpolate(t, f, s);
+        // RoCoF definitions of V5: initial = slope over [t_s + 1 ms, t_s + 50 ms].
+        let rocof0 = (at(1.05) - at(1.001)) / 0.049;
+        assert!(rel(rocof0, initial) < 5e-3, "{u}: {rocof0}");
+        assert!(rel((at(1.5) - 50.0) / 0.5, half) < 5e-3, "{u}");
+        assert!(rel((at(2.0) - 50.0) / 1.0, one) < 5e-3, "{u}");
+        assert!((peak_dp(&tr, 30.0) - peak).abs() <= 5e-3 * peak.max(1.0), "{u}: {}", peak_dp(&tr, 30.0));
+        let (n, _) = speed_min(tr.speed_rpm().unwrap(), t);
+        assert!((n - n_min).abs() < 0.3, "{u}: {n}");
+        let lowest = f.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!((lowest - nadir).abs() < 0.01, "{u}: {lowest}");
+        // Quasi-steady Δf = −R·ΔP_L/S_g·f₀ = −1.0 Hz.
+        assert!((f[f.len() - 1] - 49.0).abs() < 0.01);
+        energy_balance_closes(&tr, 1.0);
+    }
+    // X-Val: model-spec V5 (REF): −20 % step, K_d = 8: Frades absorbs down to −70.6 MW and
+    // ν_max = 375.3 rpm (< 381).
+    let tr = simulate(&bundled_unit("frades2-dfim-kd8"), &bundled_profile("island-load-minus20"), 1e-3);
+    let low = dp(&tr).iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(rel(low, -70.6) < 5e-3, "{low}");
+    let n_max = tr.speed_rpm().unwrap().iter().copied().fold(0.0, f64::max);
+    assert!((n_max - 375.3).abs() < 0.3, "{n_max}");
+}
+
+#[test]
 fn bundled_suite_lists_every_variable_speed_unit() {
     let suite =
         inertia_score::config::SuiteFile::load(&repo().join("test-profiles/suites/frades2-paper.toml")).unwrap();
@@ -615,6 +652,9 @@ fn bundled_suite_lists_every_variable_speed_unit() {
         "frades2-hsc-kd8",
     ] {
         assert!(units.iter().any(|u| u == id), "{id} missing from {units:?}");
-        assert_eq!(suite.case.iter().find(|c| c.unit.ends_with(format!("{id}.toml"))).unwrap().profiles.len(), 3);
+        let profiles = &suite.case.iter().find(|c| c.unit.ends_with(format!("{id}.toml"))).unwrap().profiles;
+        for rocof in ["rocof-0.5hz-2s", "rocof-1hz-1s", "rocof-2hz-1s"] {
+            assert!(profiles.iter().any(|p| p.ends_with(format!("{rocof}.toml"))), "{id} lacks {rocof}");
+        }
     }
 }
