@@ -27,7 +27,7 @@ pub fn compare(reference: (&CaseScore, &Trace), case: (&CaseScore, &Trace)) -> R
     let (cs, ct) = case;
     let mean = |c: &CaseScore| c.windows.first().and_then(|w| w.mean_dp_mw);
     let ratio = match (mean(cs), mean(rs)) {
-        (Some(a), Some(b)) if b.abs() > 0.0 => finite(a / b),
+        (Some(a), Some(b)) if b.abs() > 0.0 => finite(a / b + 0.0),
         _ => None,
     };
     let (mut max, mut sum, mut n) = (None::<f64>, 0.0, 0usize);
@@ -66,6 +66,7 @@ mod tests {
             pass: true,
             windows: vec![w],
             verdicts: vec![],
+            flags: crate::flags::CaseFlags::default(),
             data_quality: None,
         }
     }

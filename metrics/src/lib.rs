@@ -11,6 +11,7 @@
 
 pub mod compare;
 pub mod detect;
+pub mod flags;
 pub mod numeric;
 pub mod oscillation;
 pub mod predict;
@@ -19,6 +20,7 @@ pub mod trace;
 pub mod verdict;
 pub mod window;
 
+pub use flags::{case_flags, CaseFlags};
 pub use scorecard::{
     CaseScore, DataQuality, DetectedEvent, QualityCheck, QualityStatus, Scorecard, ToolInfo, WindowScore,
 };

@@ -5,9 +5,15 @@
 //! profile, simulating cannot fail. Every number comes from the unit or profile file (or a
 //! documented default of model-spec.md); nothing assumes a particular plant or 50 Hz.
 
+pub mod controls;
+pub mod dfim;
+pub mod governor;
 pub mod grid;
+pub mod pump_turbine;
 pub mod rotor;
 pub mod synchronous;
+pub mod variable_speed;
+pub mod waterway;
 
 use crate::config::profile::{GridSection, IslandGrid, IslandLevel};
 use crate::config::unit::{MachineModel, Technology};
@@ -15,8 +21,9 @@ use crate::config::{ProfileFile, UnitFile};
 use crate::error::Problem;
 use crate::solver::Dynamics;
 use grid::infinite::FrequencyProfile;
-use grid::island::{IslandParams, NetworkIsland};
+use grid::island::{AggregatedIsland, IslandParams, NetworkIsland};
 use synchronous::{Damping, SyncMachine, SyncParams};
+use variable_speed::VariableSpeedStation;
 
 /// The four trace signals every model provides, in SI units.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -62,8 +69,8 @@ pub trait BusUnit {
     fn speed_pu(&self, x: &[f64]) -> f64;
     /// Names of the unit's internal trace signals, each carrying its unit.
     fn channel_names(&self) -> Vec<&'static str>;
-    /// The internal signals, in `channel_names` order.
-    fn record(&self, x: &[f64], nu_g: f64, bases: Bases, extra: &mut [f64]);
+    /// The internal signals at time t, in `channel_names` order.
+    fn record(&self, t: f64, x: &[f64], nu_g: f64, bases: Bases, extra: &mut [f64]);
     /// Analytic natural frequency of the unit's electromechanical mode against a stiff bus, Hz.
     fn natural_frequency_hz(&self) -> Option<f64> {
         None
@@ -103,7 +110,7 @@ impl<U: BusUnit> CaseModel for InfiniteBus<U> {
 
     fn signals(&self, t: f64, x: &[f64], extra: &mut [f64]) -> Signals {
         let nu_g = self.grid.nu_g(t);
-        self.unit.record(x, nu_g, self.bases, extra);
+        self.unit.record(t, x, nu_g, self.bases, extra);
         Signals {
             frequency_hz: nu_g * self.grid.nominal_hz(),
             power_mw: self.unit.electrical_power_pu(x, nu_g) * self.bases.power_mw,
@@ -155,6 +162,30 @@ fn sync_machine(unit: &UnitFile, step_s: f64, problems: &mut Vec<Problem>) -> Sy
     machine
 }
 
+/// The variable-speed station of a unit file, with the step-size checks of model-spec §11.
+fn variable_speed_station(unit: &UnitFile, step_s: f64, problems: &mut Vec<Problem>) -> Option<VariableSpeedStation> {
+    let station = match VariableSpeedStation::from_unit(unit) {
+        Ok(s) => s,
+        Err(mut p) => {
+            problems.append(&mut p);
+            return None;
+        }
+    };
+    // Never integrate a time constant shorter than two steps explicitly.
+    for (key, tau) in station.time_constants() {
+        if tau < 2.0 * step_s {
+            problems.push(Problem::new(
+                format!("unit.{key}"),
+                format!(
+                    "{tau} s is shorter than two integration steps (2 × {step_s} s, the suite's solver.step_s \
+                     or --step): explicit RK4 cannot resolve it"
+                ),
+            ));
+        }
+    }
+    Some(station)
+}
+
 fn bases(unit: &UnitFile) -> Bases {
     Bases { power_mw: unit.rated_power_mw, speed_rpm: unit.rated_speed_rpm }
 }
@@ -168,12 +199,13 @@ fn island_case(
     step_s: f64,
     problems: &mut Vec<Problem>,
 ) -> Option<Box<dyn CaseModel>> {
-    if g.rated_power_mw <= unit.rated_power_mw {
+    let unit_mw = unit.rated_power_mw * unit.unit_count() as f64;
+    if g.rated_power_mw <= unit_mw {
         problems.push(Problem::new(
             "profile.grid.rated_power_mw",
             format!(
                 "the grid ({} MW) must be larger than the unit `{}` ({} MW) it is scored on",
-                g.rated_power_mw, unit.id, unit.rated_power_mw
+                g.rated_power_mw, unit.id, unit_mw
             ),
         ));
         return None;
@@ -216,14 +248,34 @@ fn island_case(
             ));
             None
         }
-        (Technology::VariableSpeed, _) => {
+        (Technology::VariableSpeed, IslandLevel::Auto | IslandLevel::Aggregated) => {
+            let station = variable_speed_station(unit, step_s, problems)?;
+            Some(Box::new(AggregatedIsland::new(station, params, bases(unit))))
+        }
+        (Technology::VariableSpeed, IslandLevel::Network) => {
             problems.push(Problem::new(
-                "unit.technology",
-                "the variable-speed (DFIM) model is not part of this version; only fixed-speed units can be simulated",
+                "profile.grid.level",
+                "a variable-speed unit sees only the grid frequency: use level = \"aggregated\" (or \"auto\"); the \
+                 network level models a fixed-speed machine's angle",
             ));
             None
         }
     }
+}
+
+/// The imposed frequency of an infinite-grid profile, checked against the unit's nominal.
+fn infinite_grid(g: &crate::config::profile::InfiniteGrid, f0: f64, problems: &mut Vec<Problem>) -> FrequencyProfile {
+    let grid = FrequencyProfile::new(&g.deviation_hz, f0);
+    if grid.max_abs_deviation_hz() >= 0.5 * f0 {
+        problems.push(Problem::new(
+            "profile.grid.deviation_hz",
+            format!(
+                "a deviation of {} Hz is half the unit's {f0} Hz nominal frequency or more",
+                grid.max_abs_deviation_hz()
+            ),
+        ));
+    }
+    grid
 }
 
 /// Assembles a unit and a profile into a model. Problems are keyed by the file they concern:
@@ -241,16 +293,7 @@ pub fn build_case(unit: &UnitFile, profile: &ProfileFile, step_s: f64) -> Result
     }
     let model: Box<dyn CaseModel> = match (&profile.grid, unit.technology) {
         (GridSection::Infinite(g), Technology::FixedSpeed) => {
-            let grid = FrequencyProfile::new(&g.deviation_hz, f0);
-            if grid.max_abs_deviation_hz() >= 0.5 * f0 {
-                problems.push(Problem::new(
-                    "profile.grid.deviation_hz",
-                    format!(
-                        "a deviation of {} Hz is half the unit's {f0} Hz nominal frequency or more",
-                        grid.max_abs_deviation_hz()
-                    ),
-                ));
-            }
+            let grid = infinite_grid(g, f0, &mut problems);
             let machine = sync_machine(unit, step_s, &mut problems);
             Box::new(InfiniteBus { unit: machine, grid, bases: bases(unit) })
         }
@@ -258,12 +301,12 @@ pub fn build_case(unit: &UnitFile, profile: &ProfileFile, step_s: f64) -> Result
             Some(m) => m,
             None => return Err(problems),
         },
-        (GridSection::Infinite(_), Technology::VariableSpeed) => {
-            problems.push(Problem::new(
-                "unit.technology",
-                "the variable-speed (DFIM) model is not part of this version; only fixed-speed units can be simulated",
-            ));
-            return Err(problems);
+        (GridSection::Infinite(g), Technology::VariableSpeed) => {
+            let grid = infinite_grid(g, f0, &mut problems);
+            match variable_speed_station(unit, step_s, &mut problems) {
+                Some(station) => Box::new(InfiniteBus { unit: station, grid, bases: bases(unit) }),
+                None => return Err(problems),
+            }
         }
     };
     if !problems.is_empty() {

@@ -212,7 +212,7 @@ impl super::BusUnit for SyncMachine {
         names
     }
 
-    fn record(&self, x: &[f64], nu_g: f64, bases: super::Bases, extra: &mut [f64]) {
+    fn record(&self, _t: f64, x: &[f64], nu_g: f64, bases: super::Bases, extra: &mut [f64]) {
         let pb = bases.power_mw;
         extra[0] = x[DELTA].to_degrees();
         extra[1] = self.mechanical_power(x) * pb;

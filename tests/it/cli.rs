@@ -70,31 +70,50 @@ fn predict_rejects_non_physical_arguments_with_exit_2() {
     assert_eq!(run(&["predict", "--tau-m", "x", "--rated-mw", "1", "--rocof", "1"]).code, 2);
 }
 
+/// The bundled suite runs the paper's experiments, the variable-speed units included, and
+/// their scores hold findings: on the down-then-up profiles the DFIM's rising window delivers
+/// ≈ 0.76 of τ·RoCoF (model-spec V3b), below the metrics.md floor of 0.8, and the pump unit
+/// (and the HSC station's pump) clips at its −1.05 pu converter limit at 2 Hz/s. So the suite
+/// exits 1, deterministically, and every failing verdict is one of those.
 #[test]
-fn run_bundled_suite_passes_and_is_byte_identical_twice() {
+fn run_bundled_suite_is_byte_identical_twice_and_fails_only_on_known_findings() {
     let tmp = Files::new();
     let suite = bundled("suites/frades2-paper.toml");
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     for out in [&a, &b] {
         let r = run(&["run", suite.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-        assert_eq!(r.code, 0, "{}{}", r.stdout, r.stderr);
+        assert_eq!(r.code, 1, "{}{}", r.stdout, r.stderr);
         let n = serde_json::from_slice::<inertia_metrics::Scorecard>(&std::fs::read(out.join("scores.json")).unwrap())
             .unwrap()
             .cases
             .len();
         assert!(n >= 5, "the bundled suite runs the paper's infinite-grid and island experiments");
-        assert!(r.stdout.contains(&format!("{n} of {n} cases pass")), "{}", r.stdout);
+        assert!(r.stdout.contains(&format!("of {n} cases pass")), "{}", r.stdout);
     }
     let (ja, jb) = (std::fs::read(a.join("scores.json")).unwrap(), std::fs::read(b.join("scores.json")).unwrap());
     assert_eq!(ja, jb, "same inputs must give byte-identical scores.json");
     let card: inertia_metrics::Scorecard = serde_json::from_slice(&ja).unwrap();
     assert_eq!(card.suite, "frades2-paper");
-    assert!(card.pass);
+    assert!(!card.pass);
+    for c in &card.cases {
+        let failed: Vec<_> = c.verdicts.iter().filter(|v| !v.pass).collect();
+        if c.unit == "frades2-fixed-speed" || c.profile.starts_with("island") || c.profile == "rocof-0.5hz-2s" {
+            assert!(failed.is_empty(), "{}: {failed:?}", c.id);
+            continue;
+        }
+        for v in failed {
+            let clipped = c.flags.power_clipped_s.is_some_and(|s| s > 0.0);
+            let known = v.window == Some(1)
+                && (v.metric == "dp_ratio" && (v.value.is_some_and(|x| (x - 0.76).abs() < 0.01) || clipped)
+                    || v.metric == "response_time_s" && clipped);
+            assert!(known, "{}: unexpected failing verdict {v:?}", c.id);
+        }
+    }
     let trace = std::fs::read_to_string(a.join("frades2-fixed-speed/rocof-2hz-1s/trace.csv")).unwrap();
     assert!(trace.starts_with("time_s,frequency_hz,power_mw,speed_rpm,"), "{}", &trace[..80]);
     // Re-running into an existing report folder replaces it and leaves no staging folder.
     let r = run(&["run", suite.to_str().unwrap(), "--out", a.to_str().unwrap()]);
-    assert_eq!(r.code, 0);
+    assert_eq!(r.code, 1);
     let leftovers: Vec<_> =
         std::fs::read_dir(tmp.path()).unwrap().filter_map(Result::ok).map(|e| e.file_name()).collect();
     assert_eq!(leftovers.len(), 2, "{leftovers:?}");

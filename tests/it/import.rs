@@ -349,7 +349,9 @@ fn simulate_then_score_gives_the_metrics_of_run() {
         .assert()
         .code(0);
     let run_out = dir.path().join("run");
-    bin().arg("run").arg(bundled("suites/frades2-paper.toml")).arg("--out").arg(&run_out).assert().code(0);
+    // Exit 1: the bundled suite holds the variable-speed units' known failing verdicts (the
+    // rising windows' dp_ratio ≈ 0.76, tests/it/cli.rs); the fixed-speed case compared here passes.
+    bin().arg("run").arg(bundled("suites/frades2-paper.toml")).arg("--out").arg(&run_out).assert().code(1);
     let run: Value = serde_json::from_str(&std::fs::read_to_string(run_out.join("scores.json")).unwrap()).unwrap();
     let want = run["cases"].as_array().unwrap().iter().find(|c| c["profile"] == "rocof-2hz-1s").unwrap().clone();
 

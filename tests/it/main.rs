@@ -4,6 +4,7 @@
 mod check;
 mod cli;
 mod common;
+mod dfim;
 mod fixed_speed;
 mod import;
 mod invariants;

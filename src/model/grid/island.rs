@@ -155,11 +155,11 @@ impl<U: BusUnit> CaseModel for AggregatedIsland<U> {
         self.names.clone()
     }
 
-    fn signals(&self, _t: f64, x: &[f64], extra: &mut [f64]) -> Signals {
+    fn signals(&self, t: f64, x: &[f64], extra: &mut [f64]) -> Signals {
         let n = self.n;
         let nu_g = x[n];
         let m = extra.len() - 3;
-        self.unit.record(&x[..n], nu_g, self.bases, &mut extra[..m]);
+        self.unit.record(t, &x[..n], nu_g, self.bases, &mut extra[..m]);
         let sg = self.p.s_ratio * self.bases.power_mw;
         extra[m] = self.p.load(self.p_l0, self.load_on, nu_g) * sg;
         extra[m + 1] = self.p.mech_power(nu_g, x[n + 1], x[n + 2]) * sg;
@@ -437,7 +437,7 @@ mod tests {
         fn channel_names(&self) -> Vec<&'static str> {
             Vec::new()
         }
-        fn record(&self, _x: &[f64], _nu_g: f64, _b: Bases, _e: &mut [f64]) {}
+        fn record(&self, _t: f64, _x: &[f64], _nu_g: f64, _b: Bases, _e: &mut [f64]) {}
     }
 
     fn v5_grid(step: f64) -> IslandGrid {
