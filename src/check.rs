@@ -78,7 +78,7 @@ use Direction::{HigherIsBetter, LowerIsBetter, SmallerMagnitudeIsBetter, TowardT
 /// Every metric of `WindowScore::METRICS`, in the same order: its direction and default tolerance.
 /// The defaults let through the last-digit differences of another platform's libm and flag any
 /// change an engineer would notice in a report.
-pub const RULES: [Rule; 25] = [
+pub const RULES: [Rule; 26] = [
     rule(
         "rocof_hz_per_s",
         TwoSided,
@@ -144,6 +144,13 @@ pub const RULES: [Rule; 25] = [
         1e-2,
         0.01,
         "less of the speed band used leaves more margin; ≥ 1 is a violation",
+    ),
+    rule(
+        "speed_settling_s",
+        LowerIsBetter,
+        2e-2,
+        0.05,
+        "a rotor back at its set-point sooner is ready for the next event sooner",
     ),
     rule(
         "energy_delivered_mj",
