@@ -1,9 +1,9 @@
 //! The commands behind the CLI. Each returns what to print and the exit status; none prints, so
 //! the binary stays a thin shell and the commands are testable as functions.
 
-use crate::cli::Command;
+use crate::cli::{Command, ReportFormat};
 use crate::error::{Error, Result};
-use crate::report::{self, StagedDir, SCORES_FILE};
+use crate::report;
 use crate::runner::{self, SuiteRun};
 use inertia_metrics::predict::{predict, PredictionInput};
 use std::fmt::Write as _;
@@ -38,7 +38,7 @@ pub fn execute(cmd: Command) -> Result<Outcome> {
             predict_cmd(tau_m, rated_mw, rocof, window, omega1, nominal_hz, json)
         }
         Command::Simulate { unit, profile, out, step } => simulate_cmd(&unit, &profile, out.as_deref(), step),
-        Command::Run { suite, out } => run_cmd(&suite, out),
+        Command::Run { suite, out, format } => run_cmd(&suite, out, ReportFormat::selection(&format)),
     }
 }
 
@@ -119,25 +119,19 @@ fn simulate_cmd(unit: &Path, profile: &Path, out: Option<&Path>, step: f64) -> R
     }
 }
 
-fn run_cmd(suite: &Path, out: Option<PathBuf>) -> Result<Outcome> {
+fn run_cmd(suite: &Path, out: Option<PathBuf>, formats: report::Formats) -> Result<Outcome> {
     let run = runner::run_suite(suite)?;
     let out = out.unwrap_or_else(|| Path::new("reports").join(&run.id));
-    let written = write_reports(&run, &out)?;
+    let written = report::write_run(&run, &out, formats)?;
     let mut s = summary(&run);
     let _ = writeln!(s, "reports: {}", written.display());
     let status = if run.scorecard.pass { Status::Pass } else { Status::Fail };
     Ok(Outcome::text(s, status))
 }
 
-/// Writes scores.json and one trace.csv per case, atomically as a folder.
+/// Writes every report file of a run (scores.json, traces, plots, HTML), atomically as a folder.
 pub fn write_reports(run: &SuiteRun, out: &Path) -> Result<PathBuf> {
-    let staged = StagedDir::new(out)?;
-    for case in &run.cases {
-        let dir = staged.subdir(Path::new(&case.score.id))?;
-        report::write_atomic(&dir.join("trace.csv"), &report::csv::to_bytes(&case.trace))?;
-    }
-    report::write_atomic(&staged.path().join(SCORES_FILE), report::json::to_string(&run.scorecard).as_bytes())?;
-    staged.commit()
+    report::write_run(run, out, report::Formats::ALL)
 }
 
 fn fmt_opt(v: Option<f64>, prec: usize) -> String {

@@ -1,6 +1,6 @@
 //! Command-line definitions (clap derive). Parsing only; the commands live in `app`.
 
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
@@ -49,12 +49,45 @@ pub enum Command {
         #[arg(long, value_name = "S", default_value_t = 1e-3)]
         step: f64,
     },
-    /// Simulate and score every case of a suite; write scores.json and traces.
+    /// Simulate and score every case of a suite; write the report folder (scores.json, traces,
+    /// plots, HTML scorecards).
     Run {
         #[arg(value_name = "SUITE.toml")]
         suite: PathBuf,
         /// Report folder (default: reports/<suite id>/).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Report files to write: json, csv (trace.csv per case), png (plots), html (index.html
+        /// per suite and per case); repeat or separate with commas [default: all]. scores.json is
+        /// always written, since it marks a complete report folder.
+        #[arg(long, value_enum, value_name = "FORMAT", value_delimiter = ',')]
+        format: Vec<ReportFormat>,
     },
+}
+
+/// A kind of report file (`run --format`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ReportFormat {
+    /// scores.json (always written).
+    Json,
+    /// trace.csv per case.
+    Csv,
+    /// PNG plots: response.png per case, linearity.png and tau-eff.png per suite.
+    Png,
+    /// Self-contained HTML scorecards: index.html per suite and per case.
+    Html,
+}
+
+impl ReportFormat {
+    /// The selection as report flags; none selected means all.
+    pub fn selection(formats: &[Self]) -> crate::report::Formats {
+        if formats.is_empty() {
+            return crate::report::Formats::ALL;
+        }
+        crate::report::Formats {
+            csv: formats.contains(&Self::Csv),
+            png: formats.contains(&Self::Png),
+            html: formats.contains(&Self::Html),
+        }
+    }
 }

@@ -50,6 +50,16 @@ impl Verdict {
         let pass = value.is_some_and(|v| comparison.holds(v, limit));
         Self { metric: metric.to_owned(), window, value, comparison, limit, pass }
     }
+
+    /// Distance from the limit, in the metric's unit, positive on the passing side
+    /// (`value − limit` for `>=`, `limit − value` for `<=` and `<`); `None` when the value is.
+    /// A `<` verdict with margin 0 fails: the margin says how far, `pass` says which side.
+    pub fn margin(&self) -> Option<f64> {
+        self.value.map(|v| match self.comparison {
+            Comparison::AtLeast => v - self.limit,
+            Comparison::AtMost | Comparison::Below => self.limit - v,
+        })
+    }
 }
 
 /// Limits of the default verdicts; `None` switches a verdict off.
@@ -139,6 +149,19 @@ mod tests {
         assert!(Verdict::new("x", None, Some(1.0), Comparison::AtMost, 1.0).pass);
         assert!(!Verdict::new("x", None, Some(1.0), Comparison::Below, 1.0).pass);
         assert!(Verdict::new("x", None, Some(0.8), Comparison::AtLeast, 0.8).pass);
+    }
+
+    #[test]
+    fn margin_is_positive_on_the_passing_side() {
+        assert_eq!(
+            Verdict::new("x", None, Some(0.9), Comparison::AtLeast, 0.8).margin().map(|m| (m * 1e9).round()),
+            Some(1e8)
+        );
+        assert_eq!(Verdict::new("x", None, Some(0.3), Comparison::AtMost, 0.5).margin(), Some(0.2));
+        let fail = Verdict::new("x", None, Some(1.5), Comparison::Below, 1.0);
+        assert!(!fail.pass);
+        assert_eq!(fail.margin(), Some(-0.5));
+        assert_eq!(Verdict::new("x", None, None, Comparison::AtMost, 1.0).margin(), None);
     }
 
     #[test]
