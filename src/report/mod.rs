@@ -54,6 +54,7 @@ pub fn write_run(run: &SuiteRun, out: &Path, formats: Formats) -> Result<PathBuf
     let staged = StagedDir::new(out)?;
     let suite_plot = (formats.png || formats.html).then(|| plot::SuitePlot::new(run));
     let provenance = if formats.html { Some(html::Provenance::of(run)?) } else { None };
+    let mut canvas = Vec::new();
     for case in &run.cases {
         let dir = staged.subdir(Path::new(&case.score.id))?;
         if formats.csv {
@@ -63,7 +64,7 @@ pub fn write_run(run: &SuiteRun, out: &Path, formats: Formats) -> Result<PathBuf
             let path = dir.join(RESPONSE_PNG);
             let chart = plot::Chart::Case(plot::CasePlot::new(case).map_err(|e| render_error(&path, &e))?);
             if formats.png {
-                write_atomic(&path, &png::render(&chart).map_err(|e| render_error(&path, &e))?)?;
+                write_atomic(&path, &png::render_on(&chart, &mut canvas).map_err(|e| render_error(&path, &e))?)?;
             }
             if let Some(prov) = &provenance {
                 let page = dir.join(PAGE_FILE);
@@ -78,7 +79,7 @@ pub fn write_run(run: &SuiteRun, out: &Path, formats: Formats) -> Result<PathBuf
         if formats.png {
             for (chart, name) in [(&lin, LINEARITY_PNG), (&tau, TAU_PNG)] {
                 let path = staged.path().join(name);
-                write_atomic(&path, &png::render(chart).map_err(|e| render_error(&path, &e))?)?;
+                write_atomic(&path, &png::render_on(chart, &mut canvas).map_err(|e| render_error(&path, &e))?)?;
             }
         }
         if let Some(prov) = &provenance {

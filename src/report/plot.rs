@@ -139,8 +139,9 @@ pub struct CasePlot {
 /// response and the first swings after it. The whole trace is in trace.csv.
 pub const VIEW_BEFORE_S: f64 = 1.0;
 pub const VIEW_AFTER_S: f64 = 7.0;
-/// Samples are reduced to at most four per pixel column (first, min, max, last).
-const PLOT_COLUMNS: usize = 1000;
+/// Samples are reduced to at most two per pixel column (min and max); the plot area is about
+/// 860 px wide.
+const PLOT_COLUMNS: usize = 900;
 
 impl CasePlot {
     pub fn new(case: &CaseRun) -> Result<Self, PlotError> {
@@ -246,8 +247,8 @@ fn point(profile: &str, rocof: f64, w: &WindowScore) -> SuitePoint {
 }
 
 /// Reduces a series to the samples a plot of `columns` pixel columns over `view` can show:
-/// per column the first, lowest, highest and last sample, in time order, so peaks and
-/// oscillations survive. One sample either side of the view is kept so lines reach its edges.
+/// per column the lowest and the highest sample, in time order, so peaks and oscillations
+/// survive. One sample either side of the view is kept so lines reach its edges.
 pub fn decimate(t: &[f64], y: &[f64], view: (f64, f64), columns: usize) -> Vec<(f64, f64)> {
     let n = t.len().min(y.len());
     let lo = t[..n].partition_point(|&ti| ti < view.0).saturating_sub(1);
@@ -256,13 +257,14 @@ pub fn decimate(t: &[f64], y: &[f64], view: (f64, f64), columns: usize) -> Vec<(
         return Vec::new();
     }
     let width = (view.1 - view.0) / columns.max(1) as f64;
-    let mut out = Vec::with_capacity(4 * columns + 4);
+    let column = |ti: f64| if width > 0.0 { ((ti - view.0) / width).floor() } else { 0.0 };
+    let mut out = Vec::with_capacity(2 * columns + 4);
     let mut i = lo;
     while i < hi {
-        let col = if width > 0.0 { ((t[i] - view.0) / width).floor() } else { 0.0 };
+        let col = column(t[i]);
         let mut j = i;
         let (mut imin, mut imax) = (i, i);
-        while j < hi && (width <= 0.0 || ((t[j] - view.0) / width).floor() == col) {
+        while j < hi && column(t[j]) == col {
             if y[j] < y[imin] {
                 imin = j;
             }
@@ -271,16 +273,19 @@ pub fn decimate(t: &[f64], y: &[f64], view: (f64, f64), columns: usize) -> Vec<(
             }
             j += 1;
         }
-        let mut picks = [i, imin, imax, j - 1];
-        picks.sort_unstable();
-        let mut prev = usize::MAX;
-        for k in picks {
-            if k != prev {
-                out.push((t[k], y[k]));
-                prev = k;
-            }
+        let (a, b) = if imin <= imax { (imin, imax) } else { (imax, imin) };
+        out.push((t[a], y[a]));
+        if b != a {
+            out.push((t[b], y[b]));
         }
         i = j;
+    }
+    // The first and last samples of the view, so lines reach both edges.
+    if out.first().is_some_and(|p| p.0 != t[lo]) {
+        out.insert(0, (t[lo], y[lo]));
+    }
+    if out.last().is_some_and(|p| p.0 != t[hi - 1]) {
+        out.push((t[hi - 1], y[hi - 1]));
     }
     out
 }
@@ -354,6 +359,12 @@ fn draw_marker<DB: DrawingBackend>(
         }
     }
     Ok(())
+}
+
+/// An axis tick: as short as the value allows.
+#[allow(clippy::trivially_copy_pass_by_ref)] // plotters hands formatters a reference
+fn tick(v: &f64) -> String {
+    fmt_num(*v)
 }
 
 fn fmt_num(v: f64) -> String {
@@ -539,10 +550,11 @@ fn mesh<DB: DrawingBackend>(chart: &mut Chart2d<'_, DB>, x_desc: Option<&str>, y
         .axis_style(INK.stroke_width(1))
         .x_labels(12)
         .y_labels(6)
+        .y_label_formatter(&tick)
         .y_desc(y_desc);
     let blank = |_: &f64| String::new();
     if let Some(d) = x_desc {
-        m.x_desc(d);
+        m.x_desc(d).x_label_formatter(&tick);
         m.draw()?;
     } else {
         m.x_label_formatter(&blank);
@@ -613,6 +625,8 @@ fn draw_linearity<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &SuitePl
         .axis_style(INK.stroke_width(1))
         .x_desc("RoCoF (Hz/s)")
         .y_desc("mean ΔP (MW)")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .x_labels(10)
         .y_labels(8)
         .draw()?;
@@ -693,6 +707,7 @@ fn draw_tau<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &SuitePlot) ->
         .disable_y_mesh()
         .y_labels(0)
         .x_desc("τ (s)")
+        .x_label_formatter(&tick)
         .x_labels(10)
         .draw()?;
     let y = |r: f64| rows - r;
@@ -757,7 +772,7 @@ mod tests {
         let y: Vec<f64> =
             t.iter().map(|&ti| (40.0 * ti).sin() + if (ti - 3.3).abs() < 5e-4 { 5.0 } else { 0.0 }).collect();
         let d = decimate(&t, &y, (1.0, 9.0), 100);
-        assert!(d.len() <= 4 * 101 + 2, "{}", d.len());
+        assert!(d.len() <= 2 * 101 + 2, "{}", d.len());
         assert!(d.windows(2).all(|p| p[0].0 < p[1].0), "time order");
         // The one-sample spike survives decimation to 100 columns.
         assert!(d.iter().any(|p| p.1 > 4.5));
