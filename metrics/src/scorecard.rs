@@ -93,158 +93,97 @@ pub struct DetectedEvent {
     pub rocof_500ms_hz_per_s: Option<f64>,
 }
 
-/// Metrics of one scoring window.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct WindowScore {
-    pub kind: WindowKind,
-    pub start_s: f64,
-    pub end_s: f64,
-    pub rocof_hz_per_s: Option<f64>,
-    pub mean_dp_mw: Option<f64>,
-    pub predicted_dp_mw: Option<f64>,
-    pub predicted_dp_eq7_mw: Option<f64>,
-    pub dp_ratio: Option<f64>,
-    pub tau_eff_s: Option<f64>,
-    pub peak_dp_mw: Option<f64>,
-    pub response_time_s: Option<f64>,
-    pub speed_min_rpm: Option<f64>,
-    pub speed_max_rpm: Option<f64>,
-    pub speed_margin_use_steady: Option<f64>,
-    pub speed_margin_use_transient: Option<f64>,
-    /// From window start until the speed is back within ±0.5 rpm of its pre-event value for
-    /// good, s (model-spec §13 "time for ν to return"); absent in older scores.
-    #[serde(default)]
-    pub speed_settling_s: Option<f64>,
-    pub energy_delivered_mj: Option<f64>,
-    pub energy_rotor_mj: Option<f64>,
-    pub energy_hydraulic_mj: Option<f64>,
-    pub oscillation_hz: Option<f64>,
-    pub damping_ratio: Option<f64>,
-    /// Load steps: slope of the frequency over the first 50 ms after the step.
-    #[serde(default)]
-    pub rocof_initial_hz_per_s: Option<f64>,
-    /// Load steps: (f(t_s + 0.5 s) − f_pre) / 0.5 s.
-    #[serde(default)]
-    pub rocof_500ms_hz_per_s: Option<f64>,
-    /// Load steps: (f(t_s + 1 s) − f_pre) / 1 s.
-    #[serde(default)]
-    pub rocof_1s_hz_per_s: Option<f64>,
-    /// Load increase: lowest frequency after the step, and when (trace time).
-    #[serde(default)]
-    pub nadir_hz: Option<f64>,
-    #[serde(default)]
-    pub nadir_time_s: Option<f64>,
-    /// Load loss: highest frequency after the step, and when (trace time).
-    #[serde(default)]
-    pub zenith_hz: Option<f64>,
-    #[serde(default)]
-    pub zenith_time_s: Option<f64>,
-    /// Load steps: the unit's mean ΔP over the window as a fraction of the load step.
-    #[serde(default)]
-    pub share_of_step: Option<f64>,
-    /// Why a metric is null, in words.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub notes: Vec<String>,
+/// Declares the per-window metrics once: the `WindowScore` fields (in scores.json order), their
+/// names, labels and units for reports, and lookup by name. A new metric is one line here and the
+/// function in `window.rs` that computes it (`check` needs its rule too; a test says so).
+macro_rules! window_metrics {
+    ($( $(#[$doc:meta])* $name:ident: $label:literal, $unit:literal; )*) => {
+        /// Metrics of one scoring window.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        pub struct WindowScore {
+            pub kind: WindowKind,
+            pub start_s: f64,
+            pub end_s: f64,
+            $( $(#[$doc])* #[serde(default)] pub $name: Option<f64>, )*
+            /// Why a metric is null, in words.
+            #[serde(default, skip_serializing_if = "Vec::is_empty")]
+            pub notes: Vec<String>,
+        }
+
+        impl WindowScore {
+            pub fn empty(w: &Window) -> Self {
+                Self { kind: w.kind, start_s: w.start_s, end_s: w.end_s, $( $name: None, )* notes: Vec::new() }
+            }
+
+            /// A metric by its `scores.json` name, for verdicts, reports and baseline comparison.
+            pub fn metric(&self, name: &str) -> Option<Option<f64>> {
+                match name {
+                    $( stringify!($name) => Some(self.$name), )*
+                    _ => None,
+                }
+            }
+
+            /// Names of all metrics, in `scores.json` order.
+            pub const METRICS: &'static [&'static str] = &[ $( stringify!($name), )* ];
+
+            /// Every metric with the label and unit a report shows for it, in `scores.json` order.
+            pub const INFO: &'static [MetricInfo] =
+                &[ $( MetricInfo { name: stringify!($name), label: $label, unit: $unit }, )* ];
+        }
+    };
 }
 
-impl WindowScore {
-    pub fn empty(w: &Window) -> Self {
-        Self {
-            kind: w.kind,
-            start_s: w.start_s,
-            end_s: w.end_s,
-            rocof_hz_per_s: None,
-            mean_dp_mw: None,
-            predicted_dp_mw: None,
-            predicted_dp_eq7_mw: None,
-            dp_ratio: None,
-            tau_eff_s: None,
-            peak_dp_mw: None,
-            response_time_s: None,
-            speed_min_rpm: None,
-            speed_max_rpm: None,
-            speed_margin_use_steady: None,
-            speed_margin_use_transient: None,
-            speed_settling_s: None,
-            energy_delivered_mj: None,
-            energy_rotor_mj: None,
-            energy_hydraulic_mj: None,
-            oscillation_hz: None,
-            damping_ratio: None,
-            rocof_initial_hz_per_s: None,
-            rocof_500ms_hz_per_s: None,
-            rocof_1s_hz_per_s: None,
-            nadir_hz: None,
-            nadir_time_s: None,
-            zenith_hz: None,
-            zenith_time_s: None,
-            share_of_step: None,
-            notes: Vec::new(),
-        }
-    }
+/// How a report names a metric.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MetricInfo {
+    pub name: &'static str,
+    pub label: &'static str,
+    /// Unit symbol; "—" for a ratio.
+    pub unit: &'static str,
+}
 
-    /// A metric by its `scores.json` name, for verdicts, reports and baseline comparison.
-    pub fn metric(&self, name: &str) -> Option<Option<f64>> {
-        Some(match name {
-            "rocof_hz_per_s" => self.rocof_hz_per_s,
-            "mean_dp_mw" => self.mean_dp_mw,
-            "predicted_dp_mw" => self.predicted_dp_mw,
-            "predicted_dp_eq7_mw" => self.predicted_dp_eq7_mw,
-            "dp_ratio" => self.dp_ratio,
-            "tau_eff_s" => self.tau_eff_s,
-            "peak_dp_mw" => self.peak_dp_mw,
-            "response_time_s" => self.response_time_s,
-            "speed_min_rpm" => self.speed_min_rpm,
-            "speed_max_rpm" => self.speed_max_rpm,
-            "speed_margin_use_steady" => self.speed_margin_use_steady,
-            "speed_margin_use_transient" => self.speed_margin_use_transient,
-            "speed_settling_s" => self.speed_settling_s,
-            "energy_delivered_mj" => self.energy_delivered_mj,
-            "energy_rotor_mj" => self.energy_rotor_mj,
-            "energy_hydraulic_mj" => self.energy_hydraulic_mj,
-            "oscillation_hz" => self.oscillation_hz,
-            "damping_ratio" => self.damping_ratio,
-            "rocof_initial_hz_per_s" => self.rocof_initial_hz_per_s,
-            "rocof_500ms_hz_per_s" => self.rocof_500ms_hz_per_s,
-            "rocof_1s_hz_per_s" => self.rocof_1s_hz_per_s,
-            "nadir_hz" => self.nadir_hz,
-            "nadir_time_s" => self.nadir_time_s,
-            "zenith_hz" => self.zenith_hz,
-            "zenith_time_s" => self.zenith_time_s,
-            "share_of_step" => self.share_of_step,
-            _ => return None,
-        })
+impl MetricInfo {
+    pub fn of(name: &str) -> Option<&'static MetricInfo> {
+        WindowScore::INFO.iter().find(|m| m.name == name)
     }
+}
 
-    /// Names of all metrics, in `scores.json` order.
-    pub const METRICS: [&'static str; 26] = [
-        "rocof_hz_per_s",
-        "mean_dp_mw",
-        "predicted_dp_mw",
-        "predicted_dp_eq7_mw",
-        "dp_ratio",
-        "tau_eff_s",
-        "peak_dp_mw",
-        "response_time_s",
-        "speed_min_rpm",
-        "speed_max_rpm",
-        "speed_margin_use_steady",
-        "speed_margin_use_transient",
-        "speed_settling_s",
-        "energy_delivered_mj",
-        "energy_rotor_mj",
-        "energy_hydraulic_mj",
-        "oscillation_hz",
-        "damping_ratio",
-        "rocof_initial_hz_per_s",
-        "rocof_500ms_hz_per_s",
-        "rocof_1s_hz_per_s",
-        "nadir_hz",
-        "nadir_time_s",
-        "zenith_hz",
-        "zenith_time_s",
-        "share_of_step",
-    ];
+window_metrics! {
+    /// Least-squares slope of the frequency over a ramp window; the secant after a load step.
+    rocof_hz_per_s: "RoCoF", "Hz/s";
+    mean_dp_mw: "mean ΔP", "MW";
+    predicted_dp_mw: "predicted ΔP, τ·RoCoF/f₀·P (eq. 5)", "MW";
+    predicted_dp_eq7_mw: "predicted ΔP, kinetic energy (eq. 7)", "MW";
+    dp_ratio: "mean ΔP / predicted ΔP", "—";
+    tau_eff_s: "effective τ", "s";
+    peak_dp_mw: "peak ΔP", "MW";
+    response_time_s: "response time (90 % of prediction)", "s";
+    speed_min_rpm: "lowest rotor speed", "rpm";
+    speed_max_rpm: "highest rotor speed", "rpm";
+    speed_margin_use_steady: "steady speed-margin use", "—";
+    speed_margin_use_transient: "transient speed-margin use", "—";
+    /// From window start until the speed is back within ±0.5 rpm of its pre-event value for
+    /// good, s (model-spec §13 "time for ν to return").
+    speed_settling_s: "speed settling time", "s";
+    energy_delivered_mj: "energy delivered", "MJ";
+    energy_rotor_mj: "energy from the rotor", "MJ";
+    energy_hydraulic_mj: "energy from the hydraulics", "MJ";
+    oscillation_hz: "power oscillation frequency", "Hz";
+    damping_ratio: "damping ratio", "—";
+    /// Load steps: slope of the frequency over the first 50 ms after the step.
+    rocof_initial_hz_per_s: "initial RoCoF (first 50 ms)", "Hz/s";
+    /// Load steps: (f(t_s + 0.5 s) − f_pre) / 0.5 s.
+    rocof_500ms_hz_per_s: "mean RoCoF over 0.5 s", "Hz/s";
+    /// Load steps: (f(t_s + 1 s) − f_pre) / 1 s.
+    rocof_1s_hz_per_s: "mean RoCoF over 1 s", "Hz/s";
+    /// Load increase: lowest frequency after the step, and when (trace time).
+    nadir_hz: "frequency nadir", "Hz";
+    nadir_time_s: "time of the nadir", "s";
+    /// Load loss: highest frequency after the step, and when (trace time).
+    zenith_hz: "frequency zenith", "Hz";
+    zenith_time_s: "time of the zenith", "s";
+    /// Load steps: the unit's mean ΔP over the window as a fraction of the load step.
+    share_of_step: "share of the load step", "—";
 }
 
 #[cfg(test)]
@@ -257,6 +196,8 @@ mod tests {
         for m in WindowScore::METRICS {
             assert_eq!(w.metric(m), Some(None), "{m}");
         }
+        assert_eq!(WindowScore::INFO.len(), WindowScore::METRICS.len());
+        assert!(WindowScore::INFO.iter().all(|m| !m.label.is_empty() && !m.unit.is_empty()));
         let json = serde_json::to_string(&w).unwrap();
         assert!(json.contains("\"tau_eff_s\":null"));
         assert!(!json.contains("notes"));

@@ -35,18 +35,9 @@ pub struct HeatMap {
     pub value_label: String,
 }
 
-const FONT_BYTES: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
 const WIDTH: u32 = 960;
 const HEIGHT: u32 = 640;
 const BAR_WIDTH: u32 = 150;
-
-fn ensure_font() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        // The bundled file is a valid TrueType font, so registration cannot fail.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT_BYTES);
-    });
-}
 
 /// Viridis, sampled at nine points and interpolated linearly: perceptually ordered and readable
 /// in grey scale and by colour-blind readers.
@@ -99,13 +90,21 @@ fn draw_err<E: std::error::Error + Send + Sync>(path: &Path, e: &DrawingAreaErro
     Error::Write { path: path.to_owned(), source: std::io::Error::other(e.to_string()) }
 }
 
-/// Draws the map into a PNG file.
+/// Draws the map into a PNG file (in memory first, then written atomically).
 pub fn render_png(map: &HeatMap, path: &Path) -> Result<()> {
-    ensure_font();
+    super::plot::register_font();
+    let mut canvas = vec![0u8; WIDTH as usize * HEIGHT as usize * 3];
+    draw(map, path, &mut canvas)?;
+    let bytes = super::png::encode(&canvas, WIDTH, HEIGHT)
+        .map_err(|err| Error::Write { path: path.to_owned(), source: std::io::Error::other(err.to_string()) })?;
+    super::write_atomic(path, &bytes)
+}
+
+fn draw(map: &HeatMap, path: &Path, canvas: &mut [u8]) -> Result<()> {
     let (nx, ny) = (map.x_ticks.len(), map.y_ticks.len());
     assert!(nx > 0 && ny > 0 && map.cells.len() == nx * ny, "one cell per x × y");
     let (lo, hi) = value_range(&map.cells);
-    let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
+    let root = BitMapBackend::with_buffer(canvas, (WIDTH, HEIGHT)).into_drawing_area();
     let e = |err| draw_err(path, &err);
     root.fill(&WHITE).map_err(e)?;
     let (main, bar) = root.split_horizontally(WIDTH - BAR_WIDTH);

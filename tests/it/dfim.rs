@@ -344,7 +344,7 @@ fn v6_step_size_convergence_1ms_vs_quarter_ms() {
     for (a, b) in coarse.windows.iter().zip(&fine.windows) {
         for m in inertia_metrics::WindowScore::METRICS {
             let (Some(Some(x)), Some(Some(y))) = (a.metric(m), b.metric(m)) else { continue };
-            if m == "response_time_s" {
+            if *m == "response_time_s" {
                 // A sample time: resolved to one (coarse) step, not to 0.1 %.
                 assert!((x - y).abs() <= 1e-3 + 1e-12, "{m}: {x} vs {y}");
             } else {

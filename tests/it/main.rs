@@ -9,4 +9,5 @@ mod fixed_speed;
 mod import;
 mod invariants;
 mod island;
+mod reports;
 mod sweep;
