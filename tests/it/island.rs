@@ -98,3 +98,41 @@ fn bad_island_data_is_exit_2_naming_the_key() {
         assert!(!err.contains("panicked"));
     }
 }
+
+#[test]
+fn papers_conclusion_kd8_matches_the_synchronous_machine_on_both_steps() {
+    // The paper's islanded conclusion, through the scorecard's comparison rows: with K_d = 8 the
+    // DFIM's mean ΔP over the first second is close to the fixed-speed machine's, and the two
+    // frequency traces nearly coincide.
+    let tmp = Files::new();
+    let b = |rel: &str| bundled(rel).display().to_string();
+    let suite = format!(
+        "id = \"conclusion\"\ntitle = \"t\"\n[[case]]\nunit = {:?}\nprofiles = [{:?}, {:?}]\n\
+         [[case]]\nunit = {:?}\nprofiles = [{:?}, {:?}]\n",
+        b("units/frades2-fixed-speed.toml"),
+        b("profiles/island-load-plus20.toml"),
+        b("profiles/island-load-minus20.toml"),
+        b("units/frades2-dfim-kd8.toml"),
+        b("profiles/island-load-plus20.toml"),
+        b("profiles/island-load-minus20.toml"),
+    );
+    let run = inertia_score::runner::run_suite(&tmp.write("s.toml", &suite)).unwrap();
+    let rows = &run.scorecard.comparisons;
+    assert_eq!(rows.len(), 2, "one comparison per step: {rows:?}");
+    for row in rows {
+        assert_eq!(row.reference, format!("frades2-fixed-speed/{}", row.profile));
+        let ratio = row.mean_dp_ratio.unwrap();
+        // +20 %: 0.916. −20 %: 0.899, a hair outside 10 %: per Hz/s of RoCoF the DFIM gives the
+        // same on both steps, while the synchronous machine gives ~2 % more above nominal
+        // frequency (its inertial power is τ_m·ν·dν/dt; kinetic energy goes with ν², the
+        // asymmetry of the paper's eq. 7). The synthetic inertia is linear in Δf.
+        let limit = if row.profile.ends_with("plus20") { 0.10 } else { 0.11 };
+        assert!((1.0 - ratio).abs() < limit, "{}: DFIM/SM mean ΔP = {ratio}", row.profile);
+        let df_max = row.frequency_max_difference_hz.unwrap();
+        assert!(df_max < 0.02, "{}: frequency traces {df_max} Hz apart (the dip is ~2 Hz)", row.profile);
+    }
+    // Per Hz/s of RoCoF the two steps give the DFIM the same τ_eff within 0.5 %.
+    let tau = |id: &str| run.scorecard.cases.iter().find(|c| c.id == id).unwrap().windows[0].tau_eff_s.unwrap();
+    let (up, down) = (tau("frades2-dfim-kd8/island-load-plus20"), tau("frades2-dfim-kd8/island-load-minus20"));
+    assert!(rel(up, down) < 0.005, "{up} vs {down}");
+}
