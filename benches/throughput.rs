@@ -15,6 +15,7 @@ use divan::Bencher;
 use inertia_metrics::Thresholds;
 use inertia_score::config::{ProfileFile, UnitFile};
 use inertia_score::model::build_case;
+use inertia_score::report::{write_run, Formats};
 use inertia_score::runner::{declaration, run_suite, score_trace, simulate_model};
 use inertia_score::sweep::{Param, SweepSpec};
 use std::path::PathBuf;
@@ -63,15 +64,52 @@ fn case_fixed_speed(b: Bencher) {
     bench_case(b, "units/frades2-fixed-speed.toml", "profiles/rocof-2hz-1s.toml");
 }
 
-// Add the other kinds here when their files land (one function each):
-// #[divan::bench]
-// fn case_dfim_waterway(b: Bencher) {
-//     bench_case(b, "units/<dfim unit with waterway>.toml", "profiles/rocof-2hz-1s.toml");
-// }
-// #[divan::bench]
-// fn case_islanded(b: Bencher) {
-//     bench_case(b, "units/<unit>.toml", "profiles/<island load step>.toml");
-// }
+/// The variable-speed unit with its waterway, governor and grid-support controller (the issue's
+/// throughput target: 10 s at 1 ms in under 2 ms).
+#[divan::bench]
+fn case_dfim_waterway(b: Bencher) {
+    bench_case(b, "units/frades2-dfim-kd8.toml", "profiles/rocof-2hz-1s.toml");
+}
+
+/// The DFIM case's simulation alone (assembly and integration, no scoring).
+#[divan::bench]
+fn dfim_simulate_only(b: Bencher) {
+    let c = load("units/frades2-dfim-kd8.toml", "profiles/rocof-2hz-1s.toml");
+    b.bench(|| {
+        let mut model = build_case(&c.unit, &c.profile, STEP_S).expect("bundled case builds");
+        simulate_model(model.as_mut(), &c.profile, STEP_S)
+    });
+}
+
+/// The DFIM case's scoring alone.
+#[divan::bench]
+fn dfim_score_only(b: Bencher) {
+    let c = load("units/frades2-dfim-kd8.toml", "profiles/rocof-2hz-1s.toml");
+    let mut model = build_case(&c.unit, &c.profile, STEP_S).expect("bundled case builds");
+    let trace = simulate_model(model.as_mut(), &c.profile, STEP_S);
+    let decl = declaration(&c.unit, None);
+    let windows = c.profile.windows();
+    b.bench(|| score_trace("bench", &trace, &decl, &c.profile.id, &windows, &Thresholds::default()).expect("scores"));
+}
+
+/// The two-unit hydraulic short circuit on the shared waterway.
+#[divan::bench]
+fn case_dfim_hsc_station(b: Bencher) {
+    bench_case(b, "units/frades2-hsc-kd8.toml", "profiles/rocof-2hz-1s.toml");
+}
+
+/// The DFIM on the aggregated island (grid speed, governor and load as states).
+#[divan::bench]
+fn case_islanded_dfim(b: Bencher) {
+    bench_case(b, "units/frades2-dfim-kd8.toml", "profiles/island-load-plus20.toml");
+}
+
+/// The fixed-speed machine on the network island: a Newton solution of the load bus at every
+/// right-hand-side evaluation.
+#[divan::bench]
+fn case_islanded_fixed_speed_network(b: Bencher) {
+    bench_case(b, "units/frades2-fixed-speed.toml", "profiles/island-load-plus20.toml");
+}
 
 /// The fixed-speed case split into its two halves, to say what bounds it.
 #[divan::bench]
@@ -94,22 +132,36 @@ fn fixed_speed_score_only(b: Bencher) {
 }
 
 /// The whole bundled suite as `run` does it: load, simulate, score, write scores.json and the
-/// traces (no plots on this branch).
-#[divan::bench(sample_count = 20)]
+/// traces, without plots.
+#[divan::bench(sample_count = 10)]
 fn suite_without_plots(b: Bencher) {
+    suite(b, Formats { csv: true, png: false, html: false });
+}
+
+/// The same with every report: PNG plots and HTML pages with inline SVG.
+#[divan::bench(sample_count = 10)]
+fn suite_with_plots(b: Bencher) {
+    suite(b, Formats::ALL);
+}
+
+/// Only the reports of an already simulated suite: what the plots and pages cost on their own.
+#[divan::bench(sample_count = 10)]
+fn suite_reports_only(b: Bencher) {
+    let run = run_suite(&profiles().join("suites/frades2-paper.toml")).expect("bundled suite runs");
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let out = dir.path().join("report");
+    b.bench(|| write_run(&run, &out, Formats { csv: false, png: true, html: true }).expect("reports write"));
+}
+
+fn suite(b: Bencher, formats: Formats) {
     let suite = profiles().join("suites/frades2-paper.toml");
     let dir = tempfile::tempdir().expect("a temporary folder");
     let out = dir.path().join("report");
     b.bench(|| {
         let run = run_suite(&suite).expect("bundled suite runs");
-        inertia_score::app::write_reports(&run, &out).expect("reports write")
+        write_run(&run, &out, formats).expect("reports write")
     });
 }
-
-// Hook for the suite with plots, once the PNG/HTML report writers are merged: the same loop as
-// `suite_without_plots` with the plot writer called after `write_reports`.
-// #[divan::bench(sample_count = 10)]
-// fn suite_with_plots(b: Bencher) { … write_reports(&run, &out); report::plots::write(&run, &out) … }
 
 /// Sweep throughput in cases/s on a rayon pool of 1 and 2 threads: 8 grid points of the
 /// fixed-speed case (4 damping ratios × 2 RoCoFs), 10 s each.

@@ -142,7 +142,7 @@ fn simulate_cmd(unit: &Path, profile: &Path, out: Option<&Path>, step: f64) -> R
         )));
     }
     let (_, _, trace) = runner::simulate_files(unit, profile, step)?;
-    let bytes = report::csv::to_bytes(&trace);
+    let bytes = report::csv::to_bytes(&trace, 1);
     match out {
         Some(path) => {
             report::write_atomic(path, &bytes)?;
@@ -345,6 +345,7 @@ fn score_cmd(a: &crate::cli::ScoreArgs) -> Result<Outcome> {
         title: format!("Measured trace {}", a.trace.display()),
         suite_path: None,
         step_s: None,
+        trace_interval_s: None,
         thresholds,
         scorecard,
         cases: vec![runner::CaseRun {

@@ -129,6 +129,8 @@ pub struct SuiteRun {
     pub suite_path: Option<PathBuf>,
     /// Integration step, for simulated runs.
     pub step_s: Option<f64>,
+    /// Interval of the rows of trace.csv (`None`: every sample). Metrics use the full trace.
+    pub trace_interval_s: Option<f64>,
     pub thresholds: Thresholds,
     pub scorecard: Scorecard,
     pub cases: Vec<CaseRun>,
@@ -240,6 +242,7 @@ pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
         title: suite.title,
         suite_path: Some(suite_path.to_owned()),
         step_s: Some(suite.solver.step_s),
+        trace_interval_s: suite.report.trace_interval_s,
         thresholds: suite.thresholds,
         scorecard,
         cases,

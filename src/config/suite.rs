@@ -14,6 +14,8 @@ pub struct SuiteFile {
     pub title: String,
     #[serde(default)]
     pub solver: SolverSection,
+    #[serde(default)]
+    pub report: ReportSection,
     pub case: Vec<CaseSpec>,
     #[serde(default)]
     pub thresholds: Thresholds,
@@ -40,6 +42,15 @@ impl SolverSection {
     pub const MAX_STEP_S: f64 = 0.01;
 }
 
+/// What goes into the report folder.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReportSection {
+    /// Interval of the rows of each trace.csv, s; every integration step when absent. The
+    /// metrics and plots always use the full-resolution trace.
+    pub trace_interval_s: Option<f64>,
+}
+
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CaseSpec {
@@ -62,6 +73,13 @@ impl SuiteFile {
         let h = self.solver.step_s;
         if !(h.is_finite() && h > 0.0 && h <= SolverSection::MAX_STEP_S) {
             c.push("solver.step_s", format!("must be in (0, {}] s, got {h}", SolverSection::MAX_STEP_S));
+        }
+        if let Some(i) = self.report.trace_interval_s {
+            if !(i.is_finite() && i >= h) {
+                c.push("report.trace_interval_s", format!("must be at least the step {h} s, got {i}"));
+            } else if ((i / h).round() * h - i).abs() > 1e-9 * i {
+                c.push("report.trace_interval_s", format!("{i} s is not a whole number of {h} s steps"));
+            }
         }
         if self.case.is_empty() {
             c.push("case", "a suite needs at least one [[case]]");

@@ -1,29 +1,72 @@
 //! trace.csv: one row per sample, columns `time_s, frequency_hz, power_mw, speed_rpm`, then the
-//! model's internal signals. Numbers use Rust's shortest round-trip formatting, so a trace read
-//! back gives the same doubles.
+//! model's internal signals. Numbers use the shortest round-trip formatting (ryu), so a trace
+//! read back gives the same doubles; the header goes through the csv writer, which quotes a
+//! column name that needs it.
 
 use inertia_metrics::Trace;
 use std::io::Write;
 
-/// Writes the trace as CSV to any writer.
-pub fn write_trace<W: Write>(trace: &Trace, out: W) -> std::io::Result<()> {
-    let mut w = csv::Writer::from_writer(out);
-    w.write_record(trace.column_names())?;
+/// Writes every `stride`-th sample of the trace (1: every sample; the last sample is always
+/// written) as CSV.
+pub fn write_trace<W: Write>(trace: &Trace, out: W, stride: usize) -> std::io::Result<()> {
+    let mut header = csv::Writer::from_writer(Vec::new());
+    header.write_record(trace.column_names())?;
+    let mut out = std::io::BufWriter::with_capacity(1 << 16, out);
+    out.write_all(&header.into_inner().map_err(csv::IntoInnerError::into_error)?)?;
     let cols = trace.columns();
-    let mut fields: Vec<String> = vec![String::new(); cols.len()];
-    for i in 0..trace.len() {
-        for (field, col) in fields.iter_mut().zip(&cols) {
-            field.clear();
-            std::fmt::Write::write_fmt(field, format_args!("{}", col[i])).expect("writing to a String");
+    let mut num = ryu::Buffer::new();
+    let mut line: Vec<u8> = Vec::with_capacity(cols.len() * 24);
+    let last = trace.len() - 1;
+    let stride = stride.max(1);
+    for i in (0..trace.len()).filter(|&i| i % stride == 0 || i == last) {
+        line.clear();
+        for (k, col) in cols.iter().enumerate() {
+            if k > 0 {
+                line.push(b',');
+            }
+            // Traces are checked finite at construction, so ryu never sees NaN or infinity.
+            line.extend_from_slice(num.format_finite(col[i]).as_bytes());
         }
-        w.write_record(&fields)?;
+        line.push(b'\n');
+        out.write_all(&line)?;
     }
-    w.flush()
+    out.flush()
 }
 
-/// The trace as CSV bytes.
-pub fn to_bytes(trace: &Trace) -> Vec<u8> {
+/// The trace as CSV bytes, every `stride`-th sample.
+pub fn to_bytes(trace: &Trace, stride: usize) -> Vec<u8> {
     let mut buf = Vec::new();
-    write_trace(trace, &mut buf).expect("writing to memory");
+    write_trace(trace, &mut buf, stride).expect("writing to memory");
     buf
+}
+
+/// The stride that writes a sample every `interval_s` on a trace sampled every `step_s`.
+pub fn stride(interval_s: Option<f64>, step_s: Option<f64>) -> usize {
+    match (interval_s, step_s) {
+        (Some(i), Some(h)) if h > 0.0 => ((i / h).round() as usize).max(1),
+        _ => 1,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_round_trip_and_the_stride_keeps_the_last_sample() {
+        let t: Vec<f64> = (0..=10).map(|i| f64::from(i) * 0.1).collect();
+        let f: Vec<f64> = t.iter().map(|x| 50.0 - x / 3.0).collect();
+        let tr = Trace::new(t.clone(), f.clone(), vec![1e-7; 11]).unwrap();
+        let text = String::from_utf8(to_bytes(&tr, 1)).unwrap();
+        let rows: Vec<Vec<f64>> =
+            text.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+        assert_eq!(text.lines().next(), Some("time_s,frequency_hz,power_mw"));
+        assert_eq!(rows.len(), 11);
+        assert!(rows.iter().zip(&f).all(|(r, fv)| r[1] == *fv && r[2] == 1e-7), "exact round trip");
+        let thin = String::from_utf8(to_bytes(&tr, 4)).unwrap();
+        let times: Vec<f64> = thin.lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
+        assert_eq!(times, [t[0], t[4], t[8], t[10]]);
+        assert_eq!(stride(Some(0.01), Some(0.001)), 10);
+        assert_eq!(stride(None, Some(0.001)), 1);
+    }
 }

@@ -59,7 +59,8 @@ pub fn write_run(run: &SuiteRun, out: &Path, formats: Formats) -> Result<PathBuf
     for case in &run.cases {
         let dir = staged.subdir(Path::new(&case.score.id))?;
         if formats.csv {
-            write_atomic(&dir.join(TRACE_FILE), &csv::to_bytes(&case.trace))?;
+            let stride = csv::stride(run.trace_interval_s, run.step_s);
+            write_atomic(&dir.join(TRACE_FILE), &csv::to_bytes(&case.trace, stride))?;
         }
         if formats.png || formats.html {
             let path = dir.join(RESPONSE_PNG);

@@ -111,6 +111,8 @@ fn run_bundled_suite_is_byte_identical_twice_and_fails_only_on_known_findings() 
     }
     let trace = std::fs::read_to_string(a.join("frades2-fixed-speed/rocof-2hz-1s/trace.csv")).unwrap();
     assert!(trace.starts_with("time_s,frequency_hz,power_mw,speed_rpm,"), "{}", &trace[..80]);
+    // The bundled suite writes trace.csv every 10 ms ([report] trace_interval_s): 20 s → 2001 rows.
+    assert_eq!(trace.lines().count(), 1 + 2001);
     // Re-running into an existing report folder replaces it and leaves no staging folder.
     let r = run(&["run", suite.to_str().unwrap(), "--out", a.to_str().unwrap()]);
     assert_eq!(r.code, 1);

@@ -554,6 +554,7 @@ fn synthetic_run(dir: &Path, name: &str) -> SuiteRun {
         title: "Hand-made fixed- and variable-speed responses".to_owned(),
         suite_path: None,
         step_s: Some(1e-3),
+        trace_interval_s: None,
         thresholds: Thresholds::default(),
         scorecard,
         cases,
