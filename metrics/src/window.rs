@@ -94,6 +94,9 @@ pub struct Baseline {
     pub speed_rpm: Option<f64>,
     pub mech_power_mw: Option<f64>,
     pub frequency_hz: f64,
+    /// RMS of the power about a straight line over the pre-event interval, MW: the recorder's
+    /// noise (0 for a simulation).
+    pub power_noise_mw: f64,
 }
 
 /// Why a trace cannot be scored over its windows.
@@ -155,7 +158,93 @@ pub fn baseline(trace: &Trace, windows: &[Window]) -> Result<Baseline, BaselineE
         speed_rpm: trace.speed_rpm().map(mean),
         mech_power_mw: trace.channel("mech_power_mw").map(mean),
         frequency_hz: mean(trace.frequency_hz()),
+        power_noise_mw: rms_about_line(t, trace.power_mw(), a, b),
     })
+}
+
+/// RMS of the residuals of `y` about its least-squares line over `[a, b]`.
+fn rms_about_line(t: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
+    let Some(fit) = fit_line(t, y, a, b) else { return 0.0 };
+    let r = sample_range(t, a, b, true);
+    let n = r.len() as f64;
+    (r.map(|i| (y[i] - fit.at(t[i])).powi(2)).sum::<f64>() / n).sqrt()
+}
+
+/// Half-width of the moving average that locates a noisy crossing, s.
+const RESPONSE_SMOOTHING_MAX_S: f64 = 0.05;
+/// Half-width of the local quadratic fit that places a noisy crossing, s.
+const RESPONSE_FIT_HALF_WIDTH_S: f64 = 0.15;
+
+/// Time after the window start at which `sign·ΔP` reaches `target`.
+///
+/// On a clean trace (no noise before the event; every simulation) this is the first sample at or
+/// above the target, as metrics.md defines it. On a noisy recording a single sample crosses early,
+/// so the crossing is first located on a centred moving average of ΔP, just wide enough that the
+/// noise σ moves it by less than half a sample (σ/√(2k+1) ≤ m·dt/2 for the local slope m, at
+/// most ±50 ms), then placed by a least-squares quadratic through ΔP within ±150 ms of it (inside
+/// the window): a quadratic has no curvature bias, so the wide fit averages the noise away.
+fn response_time(t: &[f64], p: &[f64], base: &Baseline, sign: f64, target: f64, w: &Window) -> Option<f64> {
+    let range = sample_range(t, w.start_s, w.end_s, true);
+    let dp = |i: usize| sign * (p[i] - base.power_mw);
+    let raw = range.clone().find(|&i| dp(i) >= target)?;
+    let sigma = base.power_noise_mw;
+    let dt = (w.end_s - w.start_s) / (range.len().max(2) - 1) as f64;
+    let slope = fit_line(t, p, t[raw] - RESPONSE_SMOOTHING_MAX_S, t[raw] + RESPONSE_SMOOTHING_MAX_S)
+        .map_or(0.0, |f| f.slope.abs());
+    if !(sigma > 0.0 && slope > 0.0) || (2.0 * sigma / (slope * dt)).powi(2) <= 1.0 {
+        return Some(t[raw] - w.start_s);
+    }
+    let needed = (2.0 * sigma / (slope * dt)).powi(2);
+    let k = (((needed - 1.0) / 2.0).ceil() as usize).min((RESPONSE_SMOOTHING_MAX_S / dt).floor() as usize).max(1);
+    let mut prefix = Vec::with_capacity(p.len() + 1);
+    prefix.push(0.0);
+    for i in 0..p.len() {
+        prefix.push(prefix[i] + dp(i));
+    }
+    let located = range.clone().find(|&i| {
+        let (lo, hi) = (i.saturating_sub(k), (i + k).min(p.len() - 1));
+        (prefix[hi + 1] - prefix[lo]) / (hi + 1 - lo) as f64 >= target
+    })?;
+    let tc = t[located];
+    let h = RESPONSE_FIT_HALF_WIDTH_S.min(tc - w.start_s).min(w.end_s - tc);
+    crossing_of_quadratic(t, &dp, tc, h, target).map_or(Some(tc - w.start_s), |x| Some(x - w.start_s))
+}
+
+/// Where a least-squares quadratic through `y` over `[tc − h, tc + h]` reaches `target` (the root
+/// within the interval nearest `tc`); `None` with fewer than 5 samples or no such root.
+fn crossing_of_quadratic(t: &[f64], y: &dyn Fn(usize) -> f64, tc: f64, h: f64, target: f64) -> Option<f64> {
+    let r = sample_range(t, tc - h, tc + h, true);
+    if r.len() < 5 || !(h > 0.0) {
+        return None;
+    }
+    let (mut ata, mut atb) = ([0.0; 9], [0.0; 3]);
+    for i in r {
+        let x = (t[i] - tc) / h;
+        let row = [1.0, x, x * x];
+        for a in 0..3 {
+            atb[a] += row[a] * (y(i) - target);
+            for b in 0..3 {
+                ata[a * 3 + b] += row[a] * row[b];
+            }
+        }
+    }
+    crate::numeric::solve_dense(&mut ata, &mut atb, 3)?;
+    let (c0, c1, c2) = (atb[0], atb[1], atb[2]);
+    let roots: Vec<f64> = if c2.abs() < 1e-12 * (c1.abs() + c0.abs()).max(1e-300) {
+        vec![-c0 / c1]
+    } else {
+        let disc = c1 * c1 - 4.0 * c2 * c0;
+        if disc < 0.0 {
+            return None;
+        }
+        let q = -0.5 * (c1 + c1.signum() * disc.sqrt());
+        vec![q / c2, c0 / q]
+    };
+    roots
+        .into_iter()
+        .filter(|x| x.is_finite() && x.abs() <= 1.0)
+        .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+        .map(|x| tc + x * h)
 }
 
 /// All metrics of one window.
@@ -217,10 +306,7 @@ pub fn score_window(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &
             ));
         } else if !declares_nothing {
             let target = RESPONSE_FRACTION * predicted.abs();
-            s.response_time_s = range
-                .clone()
-                .find(|&i| sign * (p[i] - base.power_mw) >= target)
-                .and_then(|i| finite(round_ns(t[i] - w.start_s)));
+            s.response_time_s = response_time(t, p, base, sign, target, w).and_then(|x| finite(round_ns(x)));
             if s.response_time_s.is_none() {
                 s.notes.push(format!(
                     "response_time_s: ΔP never reached {:.0} % of the predicted {predicted:.3} MW in the window",
@@ -404,6 +490,57 @@ mod tests {
                 })
                 .collect();
         Trace::new(t, f, p).unwrap().with_speed(n).unwrap()
+    }
+
+    /// A first-order response through a delay, with and without seeded recorder noise.
+    fn noisy_response(noise_mw: f64, seed: u64) -> (Trace, f64) {
+        let (delay, lag, plateau) = (0.1, 0.2, 128.0);
+        let mut state = seed;
+        let mut gauss = || {
+            // Sum of 12 uniforms (an LCG): close enough to a normal for a noise floor.
+            (0..12)
+                .map(|_| {
+                    state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                    (state >> 11) as f64 / (1u64 << 53) as f64
+                })
+                .sum::<f64>()
+                - 6.0
+        };
+        let t: Vec<f64> = (0..=3000).map(|i| f64::from(i) * 1e-3).collect();
+        let f: Vec<f64> = t.iter().map(|&x| if x < 1.0 { 50.0 } else { 50.0 - 2.0 * (x - 1.0).min(1.0) }).collect();
+        let p: Vec<f64> = t
+            .iter()
+            .map(|&x| {
+                let s = x - 1.0 - delay;
+                280.0 + if s > 0.0 { plateau * (1.0 - (-s / lag).exp()) } else { 0.0 } + noise_mw * gauss()
+            })
+            .collect();
+        // Truth: 0.9·128 MW is reached at delay + lag·ln 10 after the window start.
+        (Trace::new(t, f, p).unwrap(), delay + lag * 10f64.ln())
+    }
+
+    #[test]
+    fn response_time_is_the_first_sample_when_clean_and_unbiased_under_noise() {
+        let u = unit(8.0);
+        let w = Window { kind: WindowKind::Ramp, start_s: 1.0, end_s: 2.0 };
+        let (clean, truth) = noisy_response(0.0, 1);
+        let s = score_window(&clean, &u, &baseline(&clean, &[w]).unwrap(), &w);
+        let got = s.response_time_s.unwrap();
+        assert!(got >= truth && got - truth <= 1e-3 + 1e-12, "clean: {got} vs {truth}");
+        // 2.8 MW noise (1 % of 280 MW) on a slope of 64 MW/s at the crossing: a raw first passage
+        // lands tens of ms early; the scorer's estimate scatters by ≈ σ·1.5/(slope·√300) ≈ 4 ms.
+        let errs: Vec<f64> = (1..=16)
+            .map(|seed| {
+                let (tr, truth) = noisy_response(2.8, seed);
+                let b = baseline(&tr, &[w]).unwrap();
+                assert!((b.power_noise_mw - 2.8).abs() < 0.6, "pre-event noise estimate {}", b.power_noise_mw);
+                score_window(&tr, &u, &b, &w).response_time_s.unwrap() - truth
+            })
+            .collect();
+        let mean = errs.iter().sum::<f64>() / errs.len() as f64;
+        eprintln!("response-time errors under noise: mean {mean:.4} s, {errs:.4?}");
+        assert!(mean.abs() < 4e-3, "bias {mean} s: {errs:?}");
+        assert!(errs.iter().all(|e| e.abs() < 15e-3), "{errs:?}");
     }
 
     #[test]

@@ -215,11 +215,15 @@ fn check_truth(sc: &Value, fs: f64, noise: bool) -> f64 {
         let want = true_response_s();
         // First sample at or after the true crossing: within one sample period, late.
         if noise {
-            // 1 % noise (σ = 2.8 MW) on a ΔP rising at A/T·e^{−(t−d)/T} ≈ 310 MW/s at the crossing
-            // moves the first sample above 90 % by about σ/slope ≈ 9 ms: allow three of those on
-            // top of the one-sample quantisation.
-            let tol = 1.0 / fs + 3.0 * 0.01 * P0_MW / 310.0;
-            assert!((got - want).abs() <= tol + 1e-9, "{fs}/s: {got} vs {want}");
+            // 1 % noise (σ = 2.8 MW) on a ΔP rising at ≈ 310 MW/s at the crossing moves a raw
+            // first passage early by several σ/slope ≈ 9 ms (15 ms seen at 1000/s). The scorer
+            // places the crossing with a least-squares quadratic over ±150 ms, unbiased, whose
+            // scatter is σ·1.5/(slope·√N) (N samples in the fit): allow one sample period plus
+            // three of that statistical limit (≈ 3 ms at 1000/s).
+            let n = (0.3 * fs).max(5.0);
+            let limit = 1.5 * 0.01 * P0_MW / (310.0 * n.sqrt());
+            let tol = 1.0 / fs + 3.0 * limit;
+            assert!((got - want).abs() <= tol + 1e-9, "{fs}/s: {got} vs {want} (tolerance {tol})");
         } else {
             assert!(got >= want - 1e-9 && got - want <= 1.0 / fs + 1e-9, "{fs}/s: {got} vs {want}");
         }
