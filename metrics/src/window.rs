@@ -538,7 +538,6 @@ mod tests {
             })
             .collect();
         let mean = errs.iter().sum::<f64>() / errs.len() as f64;
-        eprintln!("response-time errors under noise: mean {mean:.4} s, {errs:.4?}");
         assert!(mean.abs() < 4e-3, "bias {mean} s: {errs:?}");
         assert!(errs.iter().all(|e| e.abs() < 15e-3), "{errs:?}");
     }
