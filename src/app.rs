@@ -323,6 +323,9 @@ fn score_cmd(a: &crate::cli::ScoreArgs) -> Result<Outcome> {
     let thresholds = Thresholds::default();
     let mut score = runner::score_trace(&case_id, &trace, &decl, &profile_id, &windows, &thresholds)
         .map_err(|e| Error::Scoring { context: format!("`{}`", a.trace.display()), message: e.to_string() })?;
+    if let Some(p) = &profile {
+        runner::annotate_load_steps(&mut score, p);
+    }
     score.data_quality = Some(DataQuality {
         source: a.trace.display().to_string(),
         format: imported.format,

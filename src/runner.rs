@@ -162,6 +162,20 @@ pub fn simulate_files(unit_path: &Path, profile_path: &Path, step_s: f64) -> Res
     Ok((unit, profile, trace))
 }
 
+/// Scores a trace over a profile's windows, with every metric the profile makes possible (the
+/// unit's share of a load step): what `run`, `sweep` and `score --profile` all do.
+pub fn score_profile(
+    case_id: &str,
+    trace: &Trace,
+    unit: &UnitDeclaration,
+    profile: &ProfileFile,
+    thresholds: &Thresholds,
+) -> std::result::Result<CaseScore, inertia_metrics::window::BaselineError> {
+    let mut score = score_trace(case_id, trace, unit, &profile.id, &profile.windows(), thresholds)?;
+    annotate_load_steps(&mut score, profile);
+    Ok(score)
+}
+
 /// Metrics that need the profile's event size: the unit's share of a load step.
 pub fn annotate_load_steps(score: &mut CaseScore, profile: &ProfileFile) {
     if let GridSection::Island(g) = &profile.grid {
@@ -211,12 +225,10 @@ pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
             let mut model = build_case(&unit, &profile, suite.solver.step_s)
                 .map_err(|p| case_error(&unit_path, &profile_path, suite_path, p))?;
             let trace = simulate_model(model.as_mut(), &profile, suite.solver.step_s);
-            let mut score = score_trace(&id, &trace, &decl, &profile.id, &profile.windows(), &suite.thresholds)
-                .map_err(|e| Error::Scoring {
-                    context: format!("case `{id}` (profile `{}`)", profile_path.display()),
-                    message: e.to_string(),
-                })?;
-            annotate_load_steps(&mut score, &profile);
+            let score = score_profile(&id, &trace, &decl, &profile, &suite.thresholds).map_err(|e| Error::Scoring {
+                context: format!("case `{id}` (profile `{}`)", profile_path.display()),
+                message: e.to_string(),
+            })?;
             cases.push(CaseRun {
                 score,
                 trace,

@@ -21,7 +21,7 @@ use crate::config::{ProfileFile, UnitFile};
 use crate::error::{Error, Problem, Result};
 use crate::model::build_case;
 use crate::report::{self, StagedDir};
-use crate::runner::{declaration, score_trace, simulate_model, tool_info};
+use crate::runner::{declaration, score_profile, simulate_model, tool_info};
 use inertia_metrics::{CaseScore, Thresholds, ToolInfo, WindowScore};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -403,8 +403,7 @@ fn eval_point(
     let trace = simulate_model(model.as_mut(), &profile, step_s);
     let decl = declaration(&unit, None);
     let id = format!("{}/{}", unit.id, profile.id);
-    score_trace(&id, &trace, &decl, &profile.id, &profile.windows(), &Thresholds::default())
-        .map_err(|e| format!("scoring: {e}"))
+    score_profile(&id, &trace, &decl, &profile, &Thresholds::default()).map_err(|e| format!("scoring: {e}"))
 }
 
 fn csv_writer() -> csv::Writer<Vec<u8>> {

@@ -69,9 +69,7 @@ pub fn run_case(unit_toml: &str, profile_toml: &str, step_s: f64) -> (CaseScore,
     let mut m = model::build_case(&unit, &prof, step_s).unwrap();
     let trace = runner::simulate_model(m.as_mut(), &prof, step_s);
     let decl = runner::declaration(&unit, None);
-    let mut score =
-        runner::score_trace("case", &trace, &decl, &prof.id, &prof.windows(), &Thresholds::default()).unwrap();
-    runner::annotate_load_steps(&mut score, &prof);
+    let score = runner::score_profile("case", &trace, &decl, &prof, &Thresholds::default()).unwrap();
     (score, trace)
 }
 

@@ -9,7 +9,7 @@ use inertia_metrics::numeric::{integrate, interpolate};
 use inertia_metrics::{CaseScore, Thresholds, Trace};
 use inertia_score::config::{ProfileFile, UnitFile};
 use inertia_score::model::build_case;
-use inertia_score::runner::{declaration, score_trace, simulate_model};
+use inertia_score::runner::{declaration, score_profile, score_trace, simulate_model};
 use std::path::{Path, PathBuf};
 
 fn repo() -> PathBuf {
@@ -62,8 +62,7 @@ fn simulate(unit: &UnitFile, profile: &ProfileFile, step_s: f64) -> Trace {
 }
 
 fn score(unit: &UnitFile, profile: &ProfileFile, trace: &Trace) -> CaseScore {
-    score_trace("case", trace, &declaration(unit, None), &profile.id, &profile.windows(), &Thresholds::default())
-        .unwrap()
+    score_profile("case", trace, &declaration(unit, None), profile, &Thresholds::default()).unwrap()
 }
 
 fn col<'a>(trace: &'a Trace, name: &str) -> &'a [f64] {

@@ -136,3 +136,42 @@ fn papers_conclusion_kd8_matches_the_synchronous_machine_on_both_steps() {
     let (up, down) = (tau("frades2-dfim-kd8/island-load-plus20"), tau("frades2-dfim-kd8/island-load-minus20"));
     assert!(rel(up, down) < 0.005, "{up} vs {down}");
 }
+
+#[test]
+fn score_with_a_load_step_profile_gives_the_share_of_the_step_as_run_does() {
+    // Regression: `score --profile` used the profile's windows but not its step size, so
+    // share_of_step came out null while `run` gave it.
+    use assert_cmd::Command;
+    let tmp = Files::new();
+    let (unit, profile) = (bundled("units/frades2-fixed-speed.toml"), bundled("profiles/island-load-plus20.toml"));
+    let trace = tmp.path().join("t.csv");
+    let bin = || Command::cargo_bin("inertia-score").unwrap();
+    bin()
+        .args(["simulate", "--unit"])
+        .arg(&unit)
+        .arg("--profile")
+        .arg(&profile)
+        .arg("--out")
+        .arg(&trace)
+        .assert()
+        .success();
+    let out = tmp.path().join("scored");
+    let code = bin()
+        .args(["score", "--trace"])
+        .arg(&trace)
+        .arg("--unit")
+        .arg(&unit)
+        .arg("--profile")
+        .arg(&profile)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(code.status.code().is_some_and(|c| c <= 1), "{}", String::from_utf8_lossy(&code.stderr));
+    let card: inertia_metrics::Scorecard =
+        serde_json::from_slice(&std::fs::read(out.join("scores.json")).unwrap()).unwrap();
+    let w = &card.cases[0].windows[0];
+    let (run, _) = run_case(&fixed_speed_unit(&[]), &island("plus20"), 1e-3);
+    assert_eq!(w.share_of_step, first_window(&run).share_of_step);
+    assert!((w.share_of_step.unwrap() - w.mean_dp_mw.unwrap() / 880.0).abs() < 1e-12);
+}
