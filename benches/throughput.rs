@@ -12,11 +12,11 @@
 
 use divan::counter::ItemsCount;
 use divan::Bencher;
-use inertia_metrics::Thresholds;
+use inertia_metrics::{Thresholds, Trace};
 use inertia_score::config::{ProfileFile, UnitFile};
 use inertia_score::model::build_case;
 use inertia_score::report::{write_run, Formats};
-use inertia_score::runner::{declaration, run_suite, score_trace, simulate_model};
+use inertia_score::runner::{declaration, run_suite, score_profile, simulate_model};
 use inertia_score::sweep::{Param, SweepSpec};
 use std::path::PathBuf;
 
@@ -44,13 +44,34 @@ fn load(unit: &str, profile: &str) -> Case {
     Case { unit, profile }
 }
 
+/// Assemble and integrate one case.
+fn simulate(c: &Case) -> Trace {
+    let mut model = build_case(&c.unit, &c.profile, STEP_S).expect("bundled case builds");
+    simulate_model(model.as_mut(), &c.profile, STEP_S)
+}
+
+/// Score one simulated case as `run` does.
+fn score(c: &Case, trace: &Trace) -> inertia_metrics::CaseScore {
+    score_profile("bench", trace, &declaration(&c.unit, None), &c.profile, &Thresholds::default())
+        .expect("bundled case scores")
+}
+
 /// Assemble, simulate and score one case: what one point of a sweep costs.
 fn run_case(c: &Case) -> inertia_metrics::CaseScore {
-    let mut model = build_case(&c.unit, &c.profile, STEP_S).expect("bundled case builds");
-    let trace = simulate_model(model.as_mut(), &c.profile, STEP_S);
-    let decl = declaration(&c.unit, None);
-    score_trace("bench", &trace, &decl, &c.profile.id, &c.profile.windows(), &Thresholds::default())
-        .expect("bundled case scores")
+    score(c, &simulate(c))
+}
+
+/// Benchmarks the simulation of one case alone (assembly and integration, no scoring).
+fn bench_simulate(b: Bencher, unit: &str, profile: &str) {
+    let c = load(unit, profile);
+    b.bench(|| simulate(&c));
+}
+
+/// Benchmarks the scoring of one already simulated case alone.
+fn bench_score(b: Bencher, unit: &str, profile: &str) {
+    let c = load(unit, profile);
+    let trace = simulate(&c);
+    b.bench(|| score(&c, &trace));
 }
 
 /// Benchmarks one kind of case end to end.
@@ -71,25 +92,16 @@ fn case_dfim_waterway(b: Bencher) {
     bench_case(b, "units/frades2-dfim-kd8.toml", "profiles/rocof-2hz-1s.toml");
 }
 
-/// The DFIM case's simulation alone (assembly and integration, no scoring).
+/// The DFIM case's simulation alone.
 #[divan::bench]
 fn dfim_simulate_only(b: Bencher) {
-    let c = load("units/frades2-dfim-kd8.toml", "profiles/rocof-2hz-1s.toml");
-    b.bench(|| {
-        let mut model = build_case(&c.unit, &c.profile, STEP_S).expect("bundled case builds");
-        simulate_model(model.as_mut(), &c.profile, STEP_S)
-    });
+    bench_simulate(b, "units/frades2-dfim-kd8.toml", "profiles/rocof-2hz-1s.toml");
 }
 
 /// The DFIM case's scoring alone.
 #[divan::bench]
 fn dfim_score_only(b: Bencher) {
-    let c = load("units/frades2-dfim-kd8.toml", "profiles/rocof-2hz-1s.toml");
-    let mut model = build_case(&c.unit, &c.profile, STEP_S).expect("bundled case builds");
-    let trace = simulate_model(model.as_mut(), &c.profile, STEP_S);
-    let decl = declaration(&c.unit, None);
-    let windows = c.profile.windows();
-    b.bench(|| score_trace("bench", &trace, &decl, &c.profile.id, &windows, &Thresholds::default()).expect("scores"));
+    bench_score(b, "units/frades2-dfim-kd8.toml", "profiles/rocof-2hz-1s.toml");
 }
 
 /// The two-unit hydraulic short circuit on the shared waterway.
@@ -114,21 +126,12 @@ fn case_islanded_fixed_speed_network(b: Bencher) {
 /// The fixed-speed case split into its two halves, to say what bounds it.
 #[divan::bench]
 fn fixed_speed_simulate_only(b: Bencher) {
-    let c = load("units/frades2-fixed-speed.toml", "profiles/rocof-2hz-1s.toml");
-    b.bench(|| {
-        let mut model = build_case(&c.unit, &c.profile, STEP_S).expect("bundled case builds");
-        simulate_model(model.as_mut(), &c.profile, STEP_S)
-    });
+    bench_simulate(b, "units/frades2-fixed-speed.toml", "profiles/rocof-2hz-1s.toml");
 }
 
 #[divan::bench]
 fn fixed_speed_score_only(b: Bencher) {
-    let c = load("units/frades2-fixed-speed.toml", "profiles/rocof-2hz-1s.toml");
-    let mut model = build_case(&c.unit, &c.profile, STEP_S).expect("bundled case builds");
-    let trace = simulate_model(model.as_mut(), &c.profile, STEP_S);
-    let decl = declaration(&c.unit, None);
-    let windows = c.profile.windows();
-    b.bench(|| score_trace("bench", &trace, &decl, &c.profile.id, &windows, &Thresholds::default()).expect("scores"));
+    bench_score(b, "units/frades2-fixed-speed.toml", "profiles/rocof-2hz-1s.toml");
 }
 
 /// The whole bundled suite as `run` does it: load, simulate, score, write scores.json and the

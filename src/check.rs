@@ -342,6 +342,20 @@ pub struct Row {
 }
 
 impl Row {
+    fn of(
+        case: &str,
+        window: Option<(usize, f64, f64)>,
+        check: String,
+        baseline: String,
+        new: String,
+        status: Status,
+        detail: String,
+    ) -> Self {
+        Self { case: case.to_owned(), window, check, baseline, new, status, detail }
+    }
+}
+
+impl Row {
     /// `w0 [1–2 s]`, or empty for a case-level row.
     pub fn window_label(&self) -> String {
         self.window.map_or_else(String::new, |(i, a, b)| format!("w{i} [{}–{} s]", num(a), num(b)))
@@ -458,14 +472,8 @@ fn verdict_value(v: &Verdict) -> String {
 }
 
 fn compare_case(base: &CaseScore, new: &CaseScore, tolerances: &Tolerances, rows: &mut Vec<Row>) {
-    let row = |window, check: String, baseline: String, newv: String, status, detail: String| Row {
-        case: base.id.clone(),
-        window,
-        check,
-        baseline,
-        new: newv,
-        status,
-        detail,
+    let row = |window, check, baseline, newv, status, detail| {
+        Row::of(&base.id, window, check, baseline, newv, status, detail)
     };
     let pass = |p: bool| if p { "pass" } else { "fail" }.to_owned();
     let (status, detail) = match (base.pass, new.pass) {
@@ -526,14 +534,8 @@ fn compare_case(base: &CaseScore, new: &CaseScore, tolerances: &Tolerances, rows
 }
 
 fn compare_verdicts(base: &CaseScore, new: &CaseScore, rows: &mut Vec<Row>) {
-    let row = |window, check: String, baseline: String, newv: String, status, detail: String| Row {
-        case: base.id.clone(),
-        window,
-        check,
-        baseline,
-        new: newv,
-        status,
-        detail,
+    let row = |window, check, baseline, newv, status, detail| {
+        Row::of(&base.id, window, check, baseline, newv, status, detail)
     };
     let new_verdicts: HashMap<_, &Verdict> = new.verdicts.iter().map(|v| (verdict_key(v), v)).collect();
     let window_of = |w: Option<usize>, c: &CaseScore| w.and_then(|i| c.windows.get(i).map(|x| (i, x.start_s, x.end_s)));
