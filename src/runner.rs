@@ -210,10 +210,23 @@ pub fn work_problems(model: &dyn CaseModel, profile: &ProfileFile, step_s: f64) 
         .collect()
 }
 
+/// A profile file, with the recording it imposes (if any) read into its points: every command
+/// loads profiles through this. Returns the files read with their SHA-256, the profile first.
+pub fn load_profile(path: &Path) -> Result<(ProfileFile, Vec<(PathBuf, String)>)> {
+    crate::import::load_profile(path)
+}
+
+/// The provenance of a profile: the file, then its recording's files.
+fn add_profile_inputs(inputs: &mut Vec<InputFile>, sources: &[(PathBuf, String)]) {
+    for (i, (path, sha)) in sources.iter().enumerate() {
+        SuiteRun::add_input(inputs, if i == 0 { "profile" } else { "recording" }, path, sha);
+    }
+}
+
 /// Simulates one unit file on one profile file (the `simulate` command).
 pub fn simulate_files(unit_path: &Path, profile_path: &Path, step_s: f64) -> Result<(UnitFile, ProfileFile, Trace)> {
     let unit = UnitFile::load(unit_path)?;
-    let profile = ProfileFile::load(profile_path)?;
+    let (profile, _) = load_profile(profile_path)?;
     let mut model =
         build_case(&unit, &profile, step_s).map_err(|p| case_error(unit_path, profile_path, Path::new("--step"), p))?;
     let work = work_problems(model.as_ref(), &profile, step_s);
@@ -280,8 +293,8 @@ pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
         let decl = declaration(&unit, spec.required_tau_s);
         for rel in &spec.profiles {
             let profile_path = dir.join(rel);
-            let (profile, sha) = load_hashed::<ProfileFile>(&profile_path)?;
-            SuiteRun::add_input(&mut inputs, "profile", &profile_path, &sha);
+            let (profile, sources) = load_profile(&profile_path)?;
+            add_profile_inputs(&mut inputs, &sources);
             let id = format!("{}/{}", unit.id, profile.id);
             if cases.iter().any(|c| c.score.id == id) {
                 return Err(Error::Invalid {
@@ -437,8 +450,8 @@ pub fn score_recording(req: &ScoreRequest) -> Result<SuiteRun> {
     let decl = declaration(&unit, req.required_tau_s);
     let profile = match &req.profile_path {
         Some(path) => {
-            let (p, sha) = load_hashed::<ProfileFile>(path)?;
-            SuiteRun::add_input(&mut inputs, "profile", path, &sha);
+            let (p, sources) = load_profile(path)?;
+            add_profile_inputs(&mut inputs, &sources);
             Some(p)
         }
         None => None,

@@ -6,6 +6,7 @@
 use super::bounds as b;
 use super::{check, read_toml, Checker};
 use crate::error::{num, nums, Result};
+use inertia_metrics::detect::DetectOptions;
 use inertia_metrics::window::PRE_EVENT_S;
 use inertia_metrics::{windows_from_deviation, Window, WindowKind};
 use schemars::JsonSchema;
@@ -68,6 +69,10 @@ struct GridKeys {
     kind: GridKind,
     #[serde(default, deserialize_with = "opt_pairs")]
     deviation_hz: Option<Vec<[f64; 2]>>,
+    recording: Option<String>,
+    columns: Option<String>,
+    units: Option<String>,
+    windows_from: Option<WindowsFrom>,
     scr: Option<f64>,
     x_over_r: Option<f64>,
     rated_power_mw: Option<f64>,
@@ -118,12 +123,39 @@ impl TryFrom<GridKeys> for GridSection {
                 if let Some(e) = stray("island", &island_keys) {
                     return Err(e);
                 }
-                let deviation_hz = k.deviation_hz.ok_or("missing field `deviation_hz` (kind = \"infinite\")")?;
-                Ok(Self::Infinite(InfiniteGrid { deviation_hz, scr: k.scr, x_over_r: k.x_over_r }))
+                let recording = match (k.recording, k.deviation_hz.is_some()) {
+                    (Some(_), true) => {
+                        return Err("give either `deviation_hz` or `recording`, not both (kind = \"infinite\")".into())
+                    }
+                    (Some(path), false) => Some(Recording { path, columns: k.columns, units: k.units }),
+                    (None, _) => {
+                        if let Some(key) = [("columns", k.columns.is_some()), ("units", k.units.is_some())]
+                            .iter()
+                            .find_map(|(key, set)| set.then_some(key))
+                        {
+                            return Err(format!("`{key}` maps the columns of a `recording`: give `recording` too"));
+                        }
+                        None
+                    }
+                };
+                if recording.is_none() && k.deviation_hz.is_none() {
+                    return Err("missing field `deviation_hz` or `recording` (kind = \"infinite\")".into());
+                }
+                Ok(Self::Infinite(InfiniteGrid {
+                    deviation_hz: k.deviation_hz.unwrap_or_default(),
+                    recording,
+                    windows_from: k.windows_from,
+                    scr: k.scr,
+                    x_over_r: k.x_over_r,
+                }))
             }
             GridKind::Island => {
                 let infinite_keys = [
                     ("deviation_hz", k.deviation_hz.is_some()),
+                    ("recording", k.recording.is_some()),
+                    ("columns", k.columns.is_some()),
+                    ("units", k.units.is_some()),
+                    ("windows_from", k.windows_from.is_some()),
                     ("scr", k.scr.is_some()),
                     ("x_over_r", k.x_over_r.is_some()),
                 ];
@@ -154,8 +186,19 @@ impl TryFrom<GridKeys> for GridSection {
 pub struct InfiniteGrid {
     /// Frequency deviation from nominal, piecewise linear: `[[t_s, Δf_Hz], …]`; held after the
     /// last point. The first point may be at any time (negative included) and any Δf: the run
-    /// starts there, with the unit in steady state at that frequency.
+    /// starts there, with the unit in steady state at that frequency. With `recording`, these
+    /// are the recording's samples (filled in when the recording is read).
+    #[serde(default)]
     pub deviation_hz: Vec<[f64; 2]>,
+    /// A recorded frequency imposed instead of `deviation_hz`: a CSV file or a COMTRADE `.cfg`,
+    /// relative to the profile file, read with the same mapping as `score` (`columns`, `units`).
+    /// Needs `nominal_frequency_hz`. Interpolated linearly between samples.
+    #[serde(flatten)]
+    pub recording: Option<Recording>,
+    /// Where the scoring windows come from: the segments of `deviation_hz`, or the event
+    /// detection used on measured traces. Default: `detection` for a recording or a list of more
+    /// than 32 points (a transcribed record), `segments` otherwise.
+    pub windows_from: Option<WindowsFrom>,
     /// Short-circuit ratio of the grid on the unit's rating: an infinite bus behind
     /// |Z_g| = 1/SCR, so a voltage-source unit's angle against the grid is a real dynamic
     /// (synchronising power). Absent: the unit sits on a stiff bus (as before).
@@ -163,6 +206,32 @@ pub struct InfiniteGrid {
     /// X/R of the grid impedance; purely reactive when absent.
     pub x_over_r: Option<f64>,
 }
+
+/// A recorded frequency a profile imposes (`[grid] recording = …`).
+#[derive(Debug, Clone, PartialEq, Eq, JsonSchema)]
+pub struct Recording {
+    /// The file, relative to the profile file: CSV, or a COMTRADE `.cfg` with its `.dat` beside it.
+    #[serde(rename = "recording")]
+    pub path: String,
+    /// Which columns hold time and frequency, as `score --columns`: `time=t,frequency=f_hz`.
+    pub columns: Option<String>,
+    /// Units of the frequency column, as `score --units`: `frequency=mHz`.
+    pub units: Option<String>,
+}
+
+/// Where a profile's scoring windows come from (`[grid] windows_from`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum WindowsFrom {
+    /// Every segment of `deviation_hz` with a slope, collinear neighbours merged.
+    Segments,
+    /// The RoCoF events found by the same detection as a measured trace's.
+    Detection,
+}
+
+/// A `deviation_hz` list longer than this is taken for a transcribed record: its windows are
+/// detected unless `windows_from = "segments"`.
+pub const SEGMENT_WINDOWS_MAX_POINTS: usize = 32;
 
 /// How the island is modelled (model-spec §9.2, §9.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema, Default)]
@@ -244,6 +313,20 @@ pub struct WindowSpec {
     pub end_s: f64,
 }
 
+impl InfiniteGrid {
+    /// Where the windows come from: the file's `windows_from`, else detection for a recording
+    /// or a long list, segments otherwise.
+    pub fn windows_source(&self) -> WindowsFrom {
+        self.windows_from.unwrap_or(
+            if self.recording.is_some() || self.deviation_hz.len() > SEGMENT_WINDOWS_MAX_POINTS {
+                WindowsFrom::Detection
+            } else {
+                WindowsFrom::Segments
+            },
+        )
+    }
+}
+
 impl ProfileFile {
     pub fn load(path: &Path) -> Result<Self> {
         let profile: Self = read_toml(path, "profile")?;
@@ -287,13 +370,35 @@ impl ProfileFile {
             return ws.iter().map(|w| Window { kind, start_s: w.start_s, end_s: w.end_s }).collect();
         }
         match &self.grid {
-            GridSection::Infinite(g) => windows_from_deviation(&g.deviation_hz),
+            GridSection::Infinite(g) => match g.windows_source() {
+                WindowsFrom::Segments => windows_from_deviation(&g.deviation_hz),
+                WindowsFrom::Detection => self.detected_windows(g),
+            },
             GridSection::Island(g) => vec![Window {
                 kind: WindowKind::LoadStep,
                 start_s: g.load_step_at_s,
                 end_s: g.load_step_at_s + LOAD_STEP_WINDOW_S,
             }],
         }
+    }
+
+    /// The RoCoF events of the imposed frequency, found as in a measured trace (on the
+    /// profile's nominal frequency; none without one, which `problems` refuses).
+    fn detected_windows(&self, g: &InfiniteGrid) -> Vec<Window> {
+        let Some(f0) = self.nominal_frequency_hz else { return Vec::new() };
+        let t: Vec<f64> = g.deviation_hz.iter().map(|p| p[0]).collect();
+        let f: Vec<f64> = g.deviation_hz.iter().map(|p| f0 + p[1]).collect();
+        let zeros = vec![0.0; t.len()];
+        match inertia_metrics::Trace::new(t, f, zeros) {
+            Ok(trace) => inertia_metrics::detect::detect_events(&trace, &DetectOptions::new(f0)).0,
+            Err(_) => Vec::new(),
+        }
+    }
+
+    /// Whether the imposed frequency is a recording not read yet (`import::load_profile`
+    /// reads it): such a profile cannot be simulated.
+    pub fn recording_pending(&self) -> bool {
+        matches!(&self.grid, GridSection::Infinite(g) if g.recording.is_some() && g.deviation_hz.is_empty())
     }
 
     pub fn problems(&self) -> Vec<crate::error::Problem> {
@@ -311,7 +416,23 @@ impl ProfileFile {
             }
         }
         match &self.grid {
-            GridSection::Infinite(g) => infinite_problems(g, d, f0, &mut c),
+            GridSection::Infinite(g) => {
+                if g.windows_source() == WindowsFrom::Detection && self.nominal_frequency_hz.is_none() {
+                    let why = if g.recording.is_some() {
+                        "a recorded profile names the nominal frequency of the grid it was recorded on".to_owned()
+                    } else {
+                        format!(
+                            "the windows of this profile are detected (windows_from = \"detection\", the default \
+                             beyond {SEGMENT_WINDOWS_MAX_POINTS} points), on the nominal frequency: give it, or \
+                             windows_from = \"segments\""
+                        )
+                    };
+                    c.push("nominal_frequency_hz", why);
+                }
+                if !self.recording_pending() {
+                    infinite_problems(g, d, f0, &mut c);
+                }
+            }
             GridSection::Island(g) => island_problems(g, d, &mut c),
         }
         let (start, end) = (self.start_s(), self.end_s());

@@ -15,6 +15,9 @@ pub mod comtrade;
 pub mod csv;
 pub mod phasor;
 pub mod quality;
+pub mod recorded;
+
+pub use recorded::load_profile;
 
 use crate::error::{Error, Result};
 use inertia_metrics::channels as ch;

@@ -408,6 +408,12 @@ pub fn build_case(unit: &UnitFile, profile: &ProfileFile, step_s: f64) -> Result
     let mut problems = Vec::new();
     let f0 = unit.nominal_frequency_hz;
     let t0 = profile.start_s();
+    if profile.recording_pending() {
+        return Err(vec![Problem::new(
+            "profile.grid.recording",
+            "the recording has not been read: load the profile with `import::load_profile`",
+        )]);
+    }
     if let Some(reason) = crate::config::frequency_mismatch(unit, profile) {
         problems.push(Problem::new("profile.nominal_frequency_hz", reason));
     }

@@ -98,6 +98,22 @@ fn eval_point(
     score_profile(&id, &trace, &decl, &profile, &Thresholds::default()).map_err(|e| format!("scoring: {e}"))
 }
 
+/// A recorded profile's samples written into its TOML as `deviation_hz` (with the windows still
+/// detected), so that every grid point is an ordinary profile and the file is read once.
+fn inline_recording(profile_v: &mut toml::Value, resolved: &ProfileFile) {
+    let crate::config::GridSection::Infinite(g) = &resolved.grid else { return };
+    if g.recording.is_none() {
+        return;
+    }
+    let Some(grid) = profile_v.get_mut("grid").and_then(toml::Value::as_table_mut) else { return };
+    for key in ["recording", "columns", "units"] {
+        grid.remove(key);
+    }
+    let points = g.deviation_hz.iter().map(|p| toml::Value::Array(vec![p[0].into(), p[1].into()])).collect();
+    grid.insert("deviation_hz".into(), toml::Value::Array(points));
+    grid.entry("windows_from").or_insert_with(|| "detection".into());
+}
+
 /// Checks a spec and turns it into the manifest of the whole sweep.
 pub fn manifest_of(spec: &SweepSpec) -> Result<Manifest> {
     if spec.params.is_empty() {
@@ -198,9 +214,10 @@ pub fn run(
     check_threads(threads)?;
     // The files as given must load: a sweep explores a valid unit, it does not repair one.
     UnitFile::load(&spec.unit_path)?;
-    ProfileFile::load(&spec.profile_path)?;
+    let (resolved, _) = crate::runner::load_profile(&spec.profile_path)?;
     let unit0 = read_value(&spec.unit_path, "unit")?;
-    let profile0 = read_value(&spec.profile_path, "profile")?;
+    let mut profile0 = read_value(&spec.profile_path, "profile")?;
+    inline_recording(&mut profile0, &resolved);
     let sizes: Vec<usize> = spec.params.iter().map(|p| p.values.len()).collect();
     let points: Vec<usize> = (0..manifest.points).filter(|&k| shard.is_none_or(|s| s.holds(k))).collect();
     let pool = rayon::ThreadPoolBuilder::new()

@@ -15,6 +15,7 @@ mod invariants;
 mod island;
 mod offnominal;
 mod phasors;
+mod recorded;
 mod reports;
 mod repros;
 mod schema;

@@ -275,12 +275,13 @@ pub fn resampled(trace: &Trace, rate_hz: f64) -> Trace {
     out
 }
 
-/// An infinite-grid profile TOML through `points`.
+/// An infinite-grid profile TOML through `points`, scored on the windows of its segments (the
+/// truth these tests compare with; a long list would otherwise be detected, see recorded.rs).
 pub fn profile_toml(id: &str, duration_s: f64, points: &[[f64; 2]]) -> String {
     let pts: Vec<String> = points.iter().map(|p| format!("[{:?}, {:?}]", p[0], p[1])).collect();
     format!(
         "id = \"{id}\"\ntitle = \"synthetic event\"\nsource = \"tests/it/synth.rs\"\nduration_s = {duration_s:?}\n\n\
-         [grid]\nkind = \"infinite\"\ndeviation_hz = [{}]\n",
+         [grid]\nkind = \"infinite\"\nwindows_from = \"segments\"\ndeviation_hz = [{}]\n",
         pts.join(", ")
     )
 }
