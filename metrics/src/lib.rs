@@ -14,6 +14,7 @@ pub mod channels;
 pub mod compare;
 pub mod detect;
 pub mod energy;
+pub mod families;
 pub mod flags;
 pub mod format;
 pub mod numeric;

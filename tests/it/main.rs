@@ -9,6 +9,7 @@ mod cli;
 mod common;
 mod dfim;
 mod fixed_speed;
+mod grid_codes;
 mod harness;
 mod import;
 mod invariants;
