@@ -117,6 +117,15 @@ pub fn execute(cmd: Command, progress: &dyn Progress) -> Result<Outcome> {
             check_cmd(&baseline, &scores, tolerances.as_deref(), junit, markdown)
         }
         Command::Phasors(args) => phasors_cmd(&args),
+        Command::Profiles { code, json, library } => {
+            let entries = crate::config::library::grid_code_library(&library, code.as_deref())?;
+            let text = if json {
+                serde_json::to_string_pretty(&entries).expect("library entries are plain text") + "\n"
+            } else {
+                library_table(&entries)
+            };
+            Ok(Outcome::text(text, Status::Pass))
+        }
         Command::Sweep {
             unit,
             profile,
@@ -255,6 +264,7 @@ fn score_request(a: &ScoreArgs) -> Result<ScoreRequest> {
         min_rocof_pu_per_s: a.min_rocof_pu,
         min_rocof_hz_per_s: a.min_rocof,
         required_tau_s: a.required_tau,
+        verdicts: a.verdicts.map(|v| v.family()),
     })
 }
 
@@ -278,4 +288,22 @@ fn phasors_cmd(a: &crate::cli::PhasorsArgs) -> Result<Outcome> {
     report::write::check_file_target(&a.out)?;
     report::write_file(&a.out, &derived.to_csv())?;
     Ok(Outcome::text(derived.summary(&a.out), Status::Pass))
+}
+
+/// The library as a terminal table: id, code, clause, confidence, what it tests.
+fn library_table(entries: &[crate::config::library::LibraryEntry]) -> String {
+    let mut rows = vec![["id", "code", "confidence", "clause", "what it tests"].map(String::from).to_vec()];
+    for e in entries {
+        rows.push(vec![e.id.clone(), e.code.clone(), e.confidence.to_owned(), e.clause.clone(), e.title.clone()]);
+    }
+    let width: Vec<usize> = (0..5).map(|k| rows.iter().map(|r| r[k].chars().count()).max().unwrap_or(0)).collect();
+    let mut out = String::new();
+    for r in &rows {
+        let cells: Vec<String> =
+            r.iter().enumerate().map(|(k, c)| if k == 4 { c.clone() } else { format!("{c:<w$}", w = width[k]) }).collect();
+        out.push_str(cells.join("  ").trim_end());
+        out.push('\n');
+    }
+    out.push_str(&format!("{} profiles\n", entries.len()));
+    out
 }

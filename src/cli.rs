@@ -207,6 +207,46 @@ Exit codes: 0 every verdict passes, 1 some verdict fails, 2 bad input (the file 
     /// Derive frequency, RoCoF, P and Q from a three-phase waveform recording (COMTRADE) and
     /// write them as CSV, to check against the recorder's own computed channels.
     Phasors(PhasorsArgs),
+    /// List the grid-code library: every profile under the library folder, with its code,
+    /// clause, confidence and what it tests.
+    #[command(after_help = "Example: inertia-score profiles --code nordic\n\n\
+Exit codes: 0 listed, 2 a library file that does not load (the file and key are named).")]
+    Profiles {
+        /// Only this code (a folder of the library: rte, entsoe, gb, nordic, eirgrid).
+        #[arg(long, value_name = "CODE")]
+        code: Option<String>,
+        /// JSON for machines instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// The library folder.
+        #[arg(long, value_name = "DIR", default_value = "test-profiles/grid-codes")]
+        library: PathBuf,
+    },
+}
+
+/// A verdict family (`score --verdicts`, a suite's `[verdicts] family`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum VerdictFamily {
+    /// The Frades 2 paper's criterion (ΔP against τ·RoCoF, response time, speed margin).
+    Paper,
+    /// RTE's grid-forming RoCoF envelope (IGFM4) as DyCoV computes it.
+    RteGfmEnvelope,
+    /// Fast frequency response: activation, support, deactivation, second dip.
+    Ffr,
+    /// RoCoF withstand: stays in operation; the smallest margin.
+    Withstand,
+}
+
+impl VerdictFamily {
+    pub fn family(self) -> inertia_metrics::Family {
+        use inertia_metrics::Family as F;
+        match self {
+            Self::Paper => F::Paper,
+            Self::RteGfmEnvelope => F::RteGfmEnvelope,
+            Self::Ffr => F::Ffr,
+            Self::Withstand => F::Withstand,
+        }
+    }
 }
 
 /// The phasor estimator's options, shared by `score --three-phase` and `phasors`.
@@ -308,6 +348,9 @@ pub struct ScoreArgs {
     /// τ the unit must show, s (default: its declaration, τ_m or K_d).
     #[arg(long = "required-tau", value_name = "S")]
     pub required_tau: Option<f64>,
+    /// Judge the recording by this verdict family [default: paper].
+    #[arg(long, value_enum, value_name = "FAMILY")]
+    pub verdicts: Option<VerdictFamily>,
     /// A three-phase waveform recording (--three-phase): frequency and power derived from its
     /// voltages and currents.
     #[command(flatten)]

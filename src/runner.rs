@@ -15,6 +15,7 @@ use crate::model::{build_case, CaseModel};
 use crate::results::{CaseRun, InputFile, SuiteRun};
 use crate::solver::{integrate, StepGrid};
 use inertia_metrics::compare::{compare, ReferenceComparison};
+use inertia_metrics::families::{self, rte::GridFormingDeclaration, CaseContext, Family, VerdictsSection};
 use inertia_metrics::detect::{detect_events, DetectOptions};
 use inertia_metrics::numeric::finite;
 use inertia_metrics::window::{baseline, SpeedBands};
@@ -180,7 +181,53 @@ pub fn score_trace(
         flags,
         data_quality: None,
         notes: Vec::new(),
+        family: None,
     })
+}
+
+/// What the verdict families need of a unit and its test beyond the declaration: a grid-forming
+/// unit's own H, D, X_eff, T_pll; the test's SCR and FFR requirement; the unit's power range and
+/// declared FFR power and trigger.
+pub fn family_context(unit: &UnitFile, profile: Option<&ProfileFile>) -> CaseContext {
+    let grid_forming = unit.grid_forming.map(|g| GridFormingDeclaration {
+        h_s: g.tau_s() / 2.0,
+        d_pu: g.damping_pu,
+        x_eff_pu: g.x_eff_pu,
+        t_pll_s: g.t_pll_s,
+        wb_rad_s: unit.omega_b(),
+        voltage_pu: g.voltage_pu,
+    });
+    let power_range_mw = match unit.technology {
+        Technology::GridForming => unit.grid_forming.and_then(|g| g.power_range_mw),
+        Technology::GridFollowing => unit.grid_following.and_then(|g| g.power_range_mw),
+        Technology::VariableSpeed => unit.mode.map(|m| unit.converter_power_range_mw(m)),
+        _ => None,
+    };
+    let ffr = unit.ffr.filter(|f| f.enabled).map(|f| f.resolve(unit.nominal_frequency_hz));
+    CaseContext {
+        grid_forming,
+        scr: profile.and_then(|p| match &p.grid {
+            GridSection::Infinite(g) => g.scr,
+            GridSection::Island(_) => None,
+        }),
+        power_range_mw,
+        ffr_capacity_mw: ffr.map(|f| f.power_mw.unwrap_or(0.1 * unit.rated_power_mw)),
+        ffr_trigger_deviation_hz: ffr.map(|f| f.trigger_deviation_hz),
+        requirement: profile.and_then(|p| p.requirement),
+    }
+}
+
+/// Gives a scored case the verdicts of `family` in place of the paper's (nothing for `paper`).
+pub fn apply_family(
+    family: Family,
+    settings: &VerdictsSection,
+    score: &mut CaseScore,
+    trace: &Trace,
+    decl: &UnitDeclaration,
+    unit: &UnitFile,
+    profile: Option<&ProfileFile>,
+) {
+    families::apply(family, settings, score, trace, decl, &family_context(unit, profile));
 }
 
 fn case_error(unit_path: &Path, profile_path: &Path, suite_path: &Path, problems: Vec<Problem>) -> Error {
@@ -304,6 +351,7 @@ pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
                     message: e.to_string(),
                 })?;
             score.notes = unit.defaults_used();
+            apply_family(suite.verdicts.family, &suite.verdicts, &mut score, &trace, &decl, &unit, Some(&profile));
             cases.push(CaseRun {
                 score,
                 trace,
@@ -354,6 +402,8 @@ pub struct ScoreRequest {
     pub min_rocof_hz_per_s: Option<f64>,
     /// τ the unit must show, s, instead of its declaration.
     pub required_tau_s: Option<f64>,
+    /// The verdict family to judge the recording by (`paper` when absent).
+    pub verdicts: Option<Family>,
 }
 
 /// The limits the unit file declares for the trace's signals, at which a held value is clipping:
@@ -481,6 +531,10 @@ pub fn score_recording(req: &ScoreRequest) -> Result<SuiteRun> {
     checks.extend(quality::assess(&trace, &windows, pre_event, &declared_limits(&unit), &imported.locator));
     if let Some(p) = &profile {
         annotate_load_steps(&mut score, p);
+    }
+    if let Some(family) = req.verdicts {
+        let settings = VerdictsSection { family, ..VerdictsSection::default() };
+        apply_family(family, &settings, &mut score, &trace, &decl, &unit, profile.as_ref());
     }
     score.data_quality = Some(DataQuality {
         source: req.trace_path.display().to_string(),

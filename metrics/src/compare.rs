@@ -71,6 +71,7 @@ mod tests {
             flags: crate::flags::CaseFlags::default(),
             data_quality: None,
             notes: Vec::new(),
+            family: None,
         }
     }
 

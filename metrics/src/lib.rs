@@ -27,6 +27,7 @@ pub mod trace;
 pub mod verdict;
 pub mod window;
 
+pub use families::{Family, VerdictsSection};
 pub use flags::{case_flags, CaseFlags};
 pub use scorecard::{
     CaseScore, DataQuality, DetectedEvent, PreEvent, QualityCheck, QualityStatus, Scorecard, ToolInfo, UnscoredWindow,

@@ -55,6 +55,9 @@ pub struct CaseScore {
     /// `[waterway]` runs Frades 2's), in words; absent when there is nothing to say.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
+    /// The verdict family that gave `verdicts`, when not the paper's (absent: `paper`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub family: Option<crate::families::FamilyOutcome>,
 }
 
 /// Where the pre-event reference was taken: the mean over `[start_s, end_s]`, which ends one

@@ -8,6 +8,7 @@
 
 pub mod bounds;
 pub mod converter;
+pub mod library;
 pub mod limits;
 pub mod profile;
 pub mod suite;
@@ -103,6 +104,10 @@ pub fn from_toml<T: DeserializeOwned>(text: &str) -> std::result::Result<T, Stri
 pub trait InputFile: DeserializeOwned {
     const KIND: &'static str;
     fn problems(&self) -> Vec<Problem>;
+    /// Problems that depend on where the file lies (a grid-code profile's provenance).
+    fn path_problems(&self, _path: &Path) -> Vec<Problem> {
+        Vec::new()
+    }
 }
 
 impl InputFile for UnitFile {
@@ -117,6 +122,9 @@ impl InputFile for ProfileFile {
     fn problems(&self) -> Vec<Problem> {
         ProfileFile::problems(self)
     }
+    fn path_problems(&self, path: &Path) -> Vec<Problem> {
+        self.provenance_problems(path)
+    }
 }
 
 impl InputFile for SuiteFile {
@@ -130,7 +138,9 @@ impl InputFile for SuiteFile {
 /// parsed (for the reports' provenance).
 pub fn load_hashed<T: InputFile>(path: &Path) -> Result<(T, String)> {
     let (file, sha256): (T, String) = read_toml_hashed(path, T::KIND)?;
-    check(path, T::KIND, file.problems())?;
+    let mut problems = file.problems();
+    problems.extend(file.path_problems(path));
+    check(path, T::KIND, problems)?;
     Ok((file, sha256))
 }
 

@@ -28,7 +28,40 @@ pub struct ProfileFile {
     pub grid: GridSection,
     /// Explicit scoring windows; derived from the grid event when absent.
     pub window: Option<Vec<WindowSpec>>,
+    /// The clause of `source` the test comes from (required for a grid-code profile).
+    pub clause: Option<String>,
+    /// How sure the values are: `verified`, `secondary` or `unverified` (required for a grid-code
+    /// profile; as grid-codes.md marks them ✔ / ◐ / ✱).
+    pub confidence: Option<Confidence>,
+    /// What the test requires of an FFR response (the `ffr` verdict family).
+    pub requirement: Option<inertia_metrics::families::ffr::FfrRequirement>,
 }
+
+/// How sure a grid-code profile's values are (shared/reference/grid-codes.md's marks).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum Confidence {
+    /// ✔: read in a named source.
+    Verified,
+    /// ◐: read in a secondary source, or inferred from a verified fact.
+    Secondary,
+    /// ✱: from memory or domain knowledge, not re-verified.
+    Unverified,
+}
+
+impl Confidence {
+    pub fn name(self) -> &'static str {
+        match self {
+            Confidence::Verified => "verified",
+            Confidence::Secondary => "secondary",
+            Confidence::Unverified => "unverified",
+        }
+    }
+}
+
+/// The folder whose profiles are grid-code tests: each must state `source`, `clause` and
+/// `confidence`.
+pub const GRID_CODES_DIR: &str = "grid-codes";
 
 /// `[grid]`: the event. Deserialised through [`GridKeys`] (a plain struct, so that an error
 /// names its key, `grid.deviation_hz[1]`, where serde's tagged enums only name `[grid]`).
@@ -247,7 +280,9 @@ pub struct WindowSpec {
 impl ProfileFile {
     pub fn load(path: &Path) -> Result<Self> {
         let profile: Self = read_toml(path, "profile")?;
-        check(path, "profile", profile.problems())?;
+        let mut problems = profile.problems();
+        problems.extend(profile.provenance_problems(path));
+        check(path, "profile", problems)?;
         Ok(profile)
     }
 
@@ -296,9 +331,35 @@ impl ProfileFile {
         }
     }
 
+    /// Whether `path` lies in a `grid-codes/` folder (the grid-code library).
+    pub fn is_grid_code_path(path: &Path) -> bool {
+        path.parent().is_some_and(|d| d.components().any(|c| c.as_os_str() == GRID_CODES_DIR))
+    }
+
+    /// The problems only a grid-code profile has: its provenance keys missing.
+    pub fn provenance_problems(&self, path: &Path) -> Vec<crate::error::Problem> {
+        let mut c = Checker::default();
+        if !Self::is_grid_code_path(path) {
+            return c.problems;
+        }
+        let why = "a profile under grid-codes/ states its source, clause and confidence";
+        if self.clause.as_deref().is_none_or(|s| s.trim().is_empty()) {
+            c.push("clause", format!("missing: {why}"));
+        }
+        if self.confidence.is_none() {
+            c.push("confidence", format!("missing (`verified`, `secondary` or `unverified`): {why}"));
+        }
+        c.problems
+    }
+
     pub fn problems(&self) -> Vec<crate::error::Problem> {
         let mut c = Checker::default();
         c.id("id", &self.id);
+        if let Some(r) = &self.requirement {
+            for (key, reason) in r.problems() {
+                c.push(format!("requirement.{key}"), reason);
+            }
+        }
         if self.source.trim().is_empty() {
             c.push("source", "every profile states where it comes from");
         }

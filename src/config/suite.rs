@@ -28,6 +28,9 @@ pub struct SuiteFile {
     #[serde(default)]
     #[schemars(schema_with = "crate::schema::tolerances")]
     pub tolerances: inertia_metrics::regression::Tolerances,
+    /// The verdict family and its settings (`paper` when absent).
+    #[serde(default)]
+    pub verdicts: inertia_metrics::VerdictsSection,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, JsonSchema)]
@@ -145,6 +148,9 @@ impl SuiteFile {
         }
         for (key, reason) in self.tolerances.problems() {
             c.push(format!("tolerances.{key}"), reason);
+        }
+        for (key, reason) in self.verdicts.problems() {
+            c.push(format!("verdicts.{key}"), reason);
         }
         c.problems
     }
