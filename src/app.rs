@@ -117,15 +117,7 @@ pub fn execute(cmd: Command, progress: &dyn Progress) -> Result<Outcome> {
             check_cmd(&baseline, &scores, tolerances.as_deref(), junit, markdown)
         }
         Command::Phasors(args) => phasors_cmd(&args),
-        Command::Profiles { code, json, library } => {
-            let entries = crate::config::library::grid_code_library(&library, code.as_deref())?;
-            let text = if json {
-                serde_json::to_string_pretty(&entries).expect("library entries are plain text") + "\n"
-            } else {
-                library_table(&entries)
-            };
-            Ok(Outcome::text(text, Status::Pass))
-        }
+        Command::Profiles { code, json, library } => profiles_cmd(&library, code.as_deref(), json),
         Command::Sweep {
             unit,
             profile,
@@ -264,7 +256,7 @@ fn score_request(a: &ScoreArgs) -> Result<ScoreRequest> {
         min_rocof_pu_per_s: a.min_rocof_pu,
         min_rocof_hz_per_s: a.min_rocof,
         required_tau_s: a.required_tau,
-        verdicts: a.verdicts.map(|v| v.family()),
+        verdicts: a.verdicts.map(crate::cli::VerdictFamily::family),
     })
 }
 
@@ -299,11 +291,26 @@ fn library_table(entries: &[crate::config::library::LibraryEntry]) -> String {
     let width: Vec<usize> = (0..5).map(|k| rows.iter().map(|r| r[k].chars().count()).max().unwrap_or(0)).collect();
     let mut out = String::new();
     for r in &rows {
-        let cells: Vec<String> =
-            r.iter().enumerate().map(|(k, c)| if k == 4 { c.clone() } else { format!("{c:<w$}", w = width[k]) }).collect();
+        let cells: Vec<String> = r
+            .iter()
+            .enumerate()
+            .map(|(k, c)| if k == 4 { c.clone() } else { format!("{c:<w$}", w = width[k]) })
+            .collect();
         out.push_str(cells.join("  ").trim_end());
         out.push('\n');
     }
-    out.push_str(&format!("{} profiles\n", entries.len()));
+    out.push_str(&entries.len().to_string());
+    out.push_str(" profiles\n");
     out
+}
+
+/// `profiles`: the grid-code library as a table or as JSON.
+fn profiles_cmd(library: &Path, code: Option<&str>, json: bool) -> Result<Outcome> {
+    let entries = crate::config::library::grid_code_library(library, code)?;
+    let text = if json {
+        serde_json::to_string_pretty(&entries).expect("library entries are plain text") + "\n"
+    } else {
+        library_table(&entries)
+    };
+    Ok(Outcome::text(text, Status::Pass))
 }

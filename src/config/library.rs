@@ -55,8 +55,8 @@ pub fn grid_code_library(dir: &Path, code: Option<&str>) -> Result<Vec<LibraryEn
             continue;
         }
         for file in read(&folder)? {
-            let is_profile = file.extension().is_some_and(|e| e == "toml")
-                && file.file_name().is_some_and(|n| n != SUITE_FILE);
+            let is_profile =
+                file.extension().is_some_and(|e| e == "toml") && file.file_name().is_some_and(|n| n != SUITE_FILE);
             if !is_profile {
                 continue;
             }

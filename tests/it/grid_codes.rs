@@ -3,6 +3,9 @@
 //! the `ffr` family on synthetic responses; load-time provenance of `grid-codes/` profiles; every
 //! bundled unit through every grid-code suite; `profiles` as a user sees it.
 
+// Published values are kept as DyCoV prints them (4 significant digits), not regrouped.
+#![allow(clippy::unreadable_literal, clippy::approx_constant)]
+
 use inertia_metrics::families::envelope::{rocof_envelope, EnvelopeSettings, RocofCase};
 
 /// One published row: its index in the CSV (t = −1 + 6·i/2999 s) and P PCC, P lower, P upper (pu).
@@ -134,4 +137,293 @@ fn dycov_published_igfm4_envelopes_are_reproduced_within_0_01_pu() {
         // Measured: at most 0.0012 pu over these rows (the rows are rounded to 4 digits).
         assert!(err < 0.01, "{name}: {err} pu at {t} s");
     }
+}
+
+use crate::common::{bin, bundled, root, Files};
+use inertia_metrics::families::ffr::FfrRequirement;
+use inertia_metrics::families::rte::GridFormingDeclaration;
+use inertia_metrics::families::{self, CaseContext, Family, VerdictsSection};
+use inertia_metrics::{CaseScore, Thresholds, Trace, UnitDeclaration, Window, WindowKind};
+use inertia_score::config::ProfileFile;
+use inertia_score::runner;
+
+/// DyCoV's example unit as the scorer sees it (100 MW, 50 Hz, 2H = 10 s).
+fn dycov_unit() -> UnitDeclaration {
+    UnitDeclaration {
+        id: "dycov".into(),
+        rated_power_mw: 100.0,
+        nominal_frequency_hz: 50.0,
+        declared_tau_s: 10.0,
+        electromechanical_mode: true,
+        technology: "grid-forming".into(),
+        ..UnitDeclaration::default()
+    }
+}
+
+/// DyCoV's published S_Rocof3 OC2 P PCC (every 25th row from −1 s, then the tail rows) as a
+/// trace, its ΔP from P₀ = 0.5 pu scaled by `k`, on the test's frequency (49.5 Hz, +2 Hz/s for 0.5 s).
+fn published_trace(from_0: &[f64], tail: &[(usize, f64)], k: f64) -> Trace {
+    let mut rows: Vec<(usize, f64)> = (0..20).map(|j| (25 * j, 0.5)).collect();
+    rows.extend(from_0.iter().enumerate().map(|(j, &v)| (500 + 25 * j, v)));
+    rows.extend(tail.iter().copied().filter(|&(i, _)| i > 500 + 25 * (from_0.len() - 1)));
+    let t: Vec<f64> = rows.iter().map(|r| row_time(r.0)).collect();
+    let f: Vec<f64> = t.iter().map(|&x| 49.5 + 2.0 * x.clamp(0.0, 0.5)).collect();
+    let p: Vec<f64> = rows.iter().map(|r| 100.0 * (0.5 + k * (r.1 - 0.5))).collect();
+    Trace::new(t, f, p).unwrap()
+}
+
+/// The `rte-gfm-envelope` verdict on a trace of DyCoV's example unit (D as given) at SCR 2.
+fn envelope_verdict(trace: &Trace, d_pu: f64) -> CaseScore {
+    let unit = dycov_unit();
+    let windows = [Window { kind: WindowKind::Ramp, start_s: 0.0, end_s: 0.5 }];
+    let mut score = runner::score_trace("c", trace, &unit, "p", &windows, &Thresholds::default()).unwrap();
+    let ctx = CaseContext {
+        grid_forming: Some(GridFormingDeclaration {
+            h_s: 5.0,
+            d_pu,
+            x_eff_pu: 0.27,
+            t_pll_s: 0.01,
+            wb_rad_s: 314.0,
+            voltage_pu: 1.0,
+        }),
+        scr: Some(2.0),
+        power_range_mw: Some([-100.0, 100.0]),
+        ..CaseContext::default()
+    };
+    families::apply(Family::RteGfmEnvelope, &VerdictsSection::default(), &mut score, trace, &unit, &ctx);
+    score
+}
+
+fn excursion(s: &CaseScore) -> f64 {
+    s.verdicts.iter().find(|v| v.metric == "envelope_excursion_pu").and_then(|v| v.value).unwrap()
+}
+
+#[test]
+fn dycov_nominal_curve_passes_its_envelope_and_scaled_to_25_or_250_percent_fails() {
+    use crate::technologies::{OVERDAMPED_FROM_0, OVERDAMPED_TAIL, UNDERDAMPED_FROM_0, UNDERDAMPED_TAIL};
+    for (name, d, from_0, tail) in [
+        ("overdamped", 200.0, &OVERDAMPED_FROM_0[..], &OVERDAMPED_TAIL[..]),
+        ("underdamped", 95.0, &UNDERDAMPED_FROM_0[..], &UNDERDAMPED_TAIL[..]),
+    ] {
+        let nominal = envelope_verdict(&published_trace(from_0, tail, 1.0), d);
+        assert!(nominal.pass, "{name}: DyCoV's own curve fails: {:?} {:?}", nominal.verdicts, nominal.family);
+        assert_eq!(excursion(&nominal), 0.0, "{name}");
+        assert!(nominal.family.as_ref().is_some_and(|f| f.envelope.is_some()), "{name}: no envelope to draw");
+        // RTE's band is wide: half and 170 % of the nominal ΔP are still inside it (measured: the
+        // overdamped band holds 0.5–1.7 ×, 1.8 × is 0.006 pu out; the underdamped one 0.5–2.0 ×).
+        for k in [0.5, 1.7] {
+            let s = envelope_verdict(&published_trace(from_0, tail, k), d);
+            assert!(s.pass, "{name}: ΔP × {k} fails: {:?}", s.verdicts);
+        }
+        for k in [0.25, 2.5] {
+            let s = envelope_verdict(&published_trace(from_0, tail, k), d);
+            assert!(!s.pass, "{name}: ΔP × {k} passes");
+            assert!(excursion(&s) > 0.02, "{name}: ΔP × {k} only {} pu outside", excursion(&s));
+        }
+    }
+}
+
+/// A synthetic FFR response of a 100 MW unit: the frequency steps to 49.5 Hz at 1 s, the power
+/// ramps linearly to 10 MW over `act` s, holds `hold` s, then falls at 10 % of it per second.
+fn ffr_trace(act: f64, hold: f64) -> Trace {
+    let t: Vec<f64> = (0..6000).map(|i| f64::from(i) * 0.005).collect();
+    let f: Vec<f64> = t.iter().map(|&x| 50.0 - 0.5 * ((x - 1.0) / 0.05).clamp(0.0, 1.0)).collect();
+    let p: Vec<f64> = t
+        .iter()
+        .map(|&x| {
+            let r = x - 1.0;
+            let pu = if r <= 0.0 {
+                0.0
+            } else if r < act {
+                r / act
+            } else if r < act + hold {
+                1.0
+            } else {
+                (1.0 - 0.1 * (r - act - hold)).max(0.0)
+            };
+            50.0 + 10.0 * pu
+        })
+        .collect();
+    Trace::new(t, f, p).unwrap()
+}
+
+fn ffr_verdicts(trace: &Trace, req: FfrRequirement) -> CaseScore {
+    let unit = UnitDeclaration {
+        id: "ffr".into(),
+        rated_power_mw: 100.0,
+        nominal_frequency_hz: 50.0,
+        technology: "grid-following".into(),
+        ..UnitDeclaration::default()
+    };
+    let windows = [Window { kind: WindowKind::Ramp, start_s: 1.0, end_s: 1.05 }];
+    let mut score = runner::score_trace("c", trace, &unit, "p", &windows, &Thresholds::default()).unwrap();
+    let ctx = CaseContext { ffr_capacity_mw: Some(10.0), requirement: Some(req), ..CaseContext::default() };
+    families::apply(Family::Ffr, &VerdictsSection::default(), &mut score, trace, &unit, &ctx);
+    score
+}
+
+fn verdict(s: &CaseScore, metric: &str) -> (Option<f64>, bool) {
+    let v = s.verdicts.iter().find(|v| v.metric == metric).unwrap();
+    (v.value, v.pass)
+}
+
+#[test]
+fn ffr_family_times_activation_and_support_against_the_requirement() {
+    let req = FfrRequirement {
+        trigger_deviation_hz: Some(-0.4),
+        activation_s: 1.0,
+        support_s: 5.0,
+        ..FfrRequirement::default()
+    };
+    // The trigger is crossed 40 ms after the step starts: the ramps start with it.
+    let fast = ffr_verdicts(&ffr_trace(0.94, 10.0), req);
+    let (act, pass) = verdict(&fast, "ffr_activation_s");
+    assert!(pass && (act.unwrap() - 0.9).abs() < 0.02, "{act:?}");
+    assert!(fast.pass, "{:?}", fast.verdicts);
+    let slow = ffr_verdicts(&ffr_trace(1.14, 10.0), req);
+    let (act, pass) = verdict(&slow, "ffr_activation_s");
+    assert!(!pass && (act.unwrap() - 1.1).abs() < 0.02, "{act:?}");
+    assert!(!slow.pass);
+    // Withdrawn at 10 %/s (≤ 20 %/s): 5 s of support suffice, and 4 s do not.
+    let short = ffr_verdicts(&ffr_trace(0.94, 4.0), req);
+    let (sup, pass) = verdict(&short, "ffr_support_s");
+    // Full power is 99 % of the capacity: the support ends 0.1 s into the 10 %/s ramp-down.
+    assert!(!pass && (sup.unwrap() - 4.1).abs() < 0.02, "{sup:?}");
+    let (sup, pass) = verdict(&fast, "ffr_support_s");
+    assert!(pass && (sup.unwrap() - 10.1).abs() < 0.02, "{sup:?}");
+    assert_eq!(verdict(&fast, "ffr_second_dip_pu"), (Some(0.0), true));
+}
+
+/// A file's text without the lines that start with `key`.
+fn without(text: &str, key: &str) -> String {
+    text.lines().filter(|l| !l.starts_with(key)).flat_map(|l| [l, "\n"]).collect()
+}
+
+#[test]
+fn a_grid_code_profile_without_clause_or_confidence_is_refused_naming_file_and_key() {
+    let files = Files::new();
+    std::fs::create_dir_all(files.path().join("grid-codes/x")).unwrap();
+    let good = std::fs::read_to_string(bundled("grid-codes/nordic/nordic-ffr-497hz.toml")).unwrap();
+    let no_clause: String = without(&good, "clause");
+    let path = files.write("grid-codes/x/p.toml", &no_clause);
+    let e = ProfileFile::load(&path).unwrap_err().to_string();
+    assert!(e.contains(&path.display().to_string()) && e.contains("clause") && e.contains("grid-codes/"), "{e}");
+    // The same file elsewhere is an ordinary profile: provenance is asked of the library only.
+    let outside = files.write("p.toml", &no_clause);
+    assert!(ProfileFile::load(&outside).is_ok());
+    let no_confidence: String = without(&good, "confidence");
+    let path = files.write("grid-codes/x/q.toml", &no_confidence);
+    let out = bin().args(["profiles", "--library"]).arg(files.path().join("grid-codes")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(&path.display().to_string()) || err.contains("p.toml"), "{err}");
+    let e = ProfileFile::load(&path).unwrap_err().to_string();
+    assert!(e.contains("confidence"), "{e}");
+    // A mark that is not one of the three is refused by name.
+    let typo = good.replace("confidence = \"unverified\"", "confidence = \"sure\"");
+    let path = files.write("grid-codes/x/r.toml", &typo);
+    let e = ProfileFile::load(&path).unwrap_err().to_string();
+    assert!(e.contains("confidence") && e.contains("unverified"), "{e}");
+}
+
+/// The grid-code suites, each with the family it judges by.
+const SUITES: [(&str, Family); 5] = [
+    ("rte", Family::RteGfmEnvelope),
+    ("entsoe", Family::Withstand),
+    ("gb", Family::Paper),
+    ("nordic", Family::Ffr),
+    ("eirgrid", Family::Ffr),
+];
+
+#[test]
+fn every_bundled_unit_runs_through_every_grid_code_suite() {
+    let units = std::fs::read_dir(bundled("units")).unwrap().count();
+    for (code, family) in SUITES {
+        let path = bundled(&format!("grid-codes/{code}/suite.toml"));
+        let run = runner::run_suite(&path).unwrap_or_else(|e| panic!("{code}: {e}"));
+        let unit_ids: std::collections::BTreeSet<&str> = run.cases.iter().map(|c| c.score.unit.as_str()).collect();
+        assert_eq!(unit_ids.len(), units, "{code}: every bundled unit");
+        for c in &run.cases {
+            assert_eq!(c.score.family.as_ref().map(|f| f.family), (family != Family::Paper).then_some(family));
+            // A verdict, or (withstand, for a unit without a speed band or a store) a note saying
+            // there is nothing to run out of.
+            let noted = c.score.family.as_ref().is_some_and(|f| !f.notes.is_empty());
+            assert!(!c.score.verdicts.is_empty() || noted, "{}: no verdict", c.score.id);
+        }
+        if code == "rte" {
+            // DyCoV's reference unit passes RTE's envelope on every IGFM4 scenario and on I16.
+            let gfm: Vec<_> = run.cases.iter().filter(|c| c.score.unit == "gfm-bess-h5").collect();
+            assert_eq!(gfm.len(), 9);
+            assert!(
+                gfm.iter().all(|c| c.score.pass),
+                "{:?}",
+                gfm.iter().map(|c| &c.score.verdicts).collect::<Vec<_>>()
+            );
+        }
+    }
+}
+
+#[test]
+fn profiles_lists_the_library_with_provenance() {
+    let out = bin().current_dir(root()).args(["profiles", "--code", "nordic"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("nordic-ffr-497hz") && text.contains("unverified") && text.contains("3 profiles"), "{text}");
+    let out = bin().current_dir(root()).args(["profiles", "--json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let list: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let list = list.as_array().unwrap();
+    assert!(list.len() >= 25);
+    for e in list {
+        for key in ["id", "code", "source", "clause", "confidence", "title"] {
+            assert!(e[key].as_str().is_some_and(|s| !s.is_empty()), "{key} of {e}");
+        }
+    }
+    // RTE's values were read in DyCoV's templates; the ENTSO-E withstand table was not.
+    let conf = |id: &str| list.iter().find(|e| e["id"] == id).map(|e| e["confidence"].clone());
+    assert_eq!(conf("rte-igfm4-s-rocof3-scr2"), Some("verified".into()));
+    assert_eq!(conf("entsoe-rocof-2hz-500ms-down"), Some("unverified".into()));
+    let out = bin().current_dir(root()).args(["profiles", "--code", "mars"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("mars"));
+}
+
+#[test]
+fn score_verdicts_judges_a_recording_by_a_family() {
+    let files = Files::new();
+    let csv = files.path().join("rec.csv");
+    let unit = bundled("units/gfm-bess-h5.toml");
+    let profile = bundled("grid-codes/rte/rte-igfm4-s-rocof3-scr2.toml");
+    let out = bin()
+        .args(["simulate", "--unit"])
+        .arg(&unit)
+        .arg("--profile")
+        .arg(&profile)
+        .arg("--out")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let dir = files.path().join("out");
+    let run = |family: &str| {
+        bin()
+            .args(["score", "--trace"])
+            .arg(&csv)
+            .arg("--unit")
+            .arg(&unit)
+            .arg("--profile")
+            .arg(&profile)
+            .args(["--verdicts", family, "--format", "json", "--out"])
+            .arg(&dir)
+            .output()
+            .unwrap()
+    };
+    let out = run("rte-gfm-envelope");
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let card: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("scores.json")).unwrap()).unwrap();
+    assert_eq!(card["cases"][0]["family"]["family"], "rte-gfm-envelope");
+    assert_eq!(card["cases"][0]["verdicts"][0]["metric"], "envelope_excursion_pu");
+    let out = run("bogus");
+    assert_eq!(out.status.code(), Some(2));
 }

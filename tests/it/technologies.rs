@@ -28,7 +28,7 @@ fn bundled_profile(file: &str) -> String {
 /// DyCoV IGFM4 S_Rocof3 OC2, `P PCC` (pu on 100 MVA) every 25th row of the 3000 (t = −1 +
 /// 6·i/2999 s, i = 25k) from −1 s, then the last rows. Before the event every row is 0.5.
 // X-Val: DyCoV docs/GFM_envelopes_curves/Envelopes/Overdamped/PCS_RTE-IGFM4/S_Rocof3/OC2/PCS_RTE-IGFM4.S_Rocof3.OC2.csv, column P PCC
-const OVERDAMPED_FROM_0: [f64; 64] = [
+pub(crate) const OVERDAMPED_FROM_0: [f64; 64] = [
     0.5000, 0.4923, 0.4609, 0.4212, 0.3810, 0.3431, 0.3085, 0.2773, 0.2494, 0.2245, 0.2022, 0.1902, 0.2039, 0.2279,
     0.2541, 0.2795, 0.3029, 0.3241, 0.3432, 0.3602, 0.3754, 0.3890, 0.4010, 0.4118, 0.4214, 0.4300, 0.4376, 0.4444,
     0.4504, 0.4558, 0.4606, 0.4649, 0.4687, 0.4721, 0.4752, 0.4779, 0.4803, 0.4824, 0.4843, 0.4861, 0.4876, 0.4889,
@@ -38,7 +38,7 @@ const OVERDAMPED_FROM_0: [f64; 64] = [
 // X-Val: DyCoV docs/GFM_envelopes_curves/Envelopes/Overdamped/PCS_RTE-IGFM4/S_Rocof3/OC2/PCS_RTE-IGFM4.S_Rocof3.OC2.csv,
 // column P PCC: every 25th row from 3.20 to 3.95 s, then rows 2875 and 2999 (4.0–4.75 s, monotone
 // from 0.4999 to 0.5000, not read)
-const OVERDAMPED_TAIL: [(usize, f64); 18] = [
+pub(crate) const OVERDAMPED_TAIL: [(usize, f64); 18] = [
     (2100, 0.4992),
     (2125, 0.4993),
     (2150, 0.4994),
@@ -59,7 +59,7 @@ const OVERDAMPED_TAIL: [(usize, f64); 18] = [
     (2999, 0.5000),
 ];
 // X-Val: DyCoV docs/GFM_envelopes_curves/Envelopes/Underdamped/PCS_RTE-IGFM4/S_Rocof3/OC2/PCS_RTE-IGFM4.S_Rocof3.OC2.csv, column P PCC
-const UNDERDAMPED_FROM_0: [f64; 48] = [
+pub(crate) const UNDERDAMPED_FROM_0: [f64; 48] = [
     0.5000, 0.4919, 0.4544, 0.3994, 0.3381, 0.2778, 0.2229, 0.1758, 0.1373, 0.1074, 0.08508, 0.07756, 0.1048, 0.1536,
     0.2118, 0.2712, 0.3265, 0.3749, 0.4151, 0.4469, 0.4709, 0.4882, 0.4999, 0.5072, 0.5112, 0.5127, 0.5127, 0.5116,
     0.5100, 0.5082, 0.5064, 0.5048, 0.5034, 0.5023, 0.5014, 0.5007, 0.5002, 0.4999, 0.4997, 0.4996, 0.4996, 0.4996,
@@ -67,7 +67,7 @@ const UNDERDAMPED_FROM_0: [f64; 48] = [
 ];
 // X-Val: DyCoV docs/GFM_envelopes_curves/Envelopes/Underdamped/PCS_RTE-IGFM4/S_Rocof3/OC2/PCS_RTE-IGFM4.S_Rocof3.OC2.csv,
 // column P PCC: every 25th row from 2.40 to 4.75 s, then rows 2975 and 2999
-const UNDERDAMPED_TAIL: [(usize, f64); 50] = [
+pub(crate) const UNDERDAMPED_TAIL: [(usize, f64); 50] = [
     (1700, 0.4999),
     (1725, 0.5000),
     (1750, 0.5000),

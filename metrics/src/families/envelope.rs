@@ -176,7 +176,10 @@ impl Response {
         let bc = -(tp * tp * alpha * wn * wn * (tp * beta - 1.0)) / den;
         let cc = alpha * (2.0 * tp * beta * xi * wn - tp * wn * wn - beta) / den;
         let dc = alpha
-            * (4.0 * tp * beta * wn * wn * xi * xi - tp * beta * wn * wn - 2.0 * tp * wn.powi(3) * xi - 2.0 * beta * wn * xi
+            * (4.0 * tp * beta * wn * wn * xi * xi
+                - tp * beta * wn * wn
+                - 2.0 * tp * wn.powi(3) * xi
+                - 2.0 * beta * wn * xi
                 + wn * wn)
             / den;
         (ac, bc, cc, dc - cc * xi * wn)
@@ -272,4 +275,3 @@ pub fn rocof_envelope(case: &RocofCase, s: &EnvelopeSettings, times: &[f64]) -> 
     }
     out
 }
-

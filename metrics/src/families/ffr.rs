@@ -118,7 +118,15 @@ pub struct FfrMeasurement {
 }
 
 /// Measures an FFR response: ΔP = P − `p0_mw` against `capacity_mw`.
-pub fn measure(trace: &Trace, p0_mw: f64, capacity_mw: f64, trigger_hz: f64, f0: f64, full: f64, rated: f64) -> FfrMeasurement {
+pub fn measure(
+    trace: &Trace,
+    p0_mw: f64,
+    capacity_mw: f64,
+    trigger_hz: f64,
+    f0: f64,
+    full: f64,
+    rated: f64,
+) -> FfrMeasurement {
     let (t, f, p) = (trace.time_s(), trace.frequency_hz(), trace.power_mw());
     let mut m = FfrMeasurement::default();
     let under = trigger_hz < 0.0;
@@ -157,10 +165,7 @@ pub fn verdicts(
     let req = ctx.requirement.unwrap_or(s.requirement);
     let rated = unit.rated_power_mw;
     let f0 = unit.nominal_frequency_hz;
-    let trigger = req
-        .trigger_deviation_hz
-        .or(ctx.ffr_trigger_deviation_hz)
-        .unwrap_or(DEFAULT_TRIGGER_PU * f0);
+    let trigger = req.trigger_deviation_hz.or(ctx.ffr_trigger_deviation_hz).unwrap_or(DEFAULT_TRIGGER_PU * f0);
     let capacity = s.capacity_pu.map(|c| c * rated).or(ctx.ffr_capacity_mw).unwrap_or(0.1 * rated);
     let p0 = score.pre_event.map_or(trace.power_mw()[0], |b| b.power_mw);
     let m = measure(trace, p0, capacity, trigger, f0, s.full_fraction, rated);

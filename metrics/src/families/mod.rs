@@ -52,7 +52,9 @@ impl Family {
     /// Where the rule comes from.
     pub fn source(self) -> &'static str {
         match self {
-            Family::Paper => "Frades 2 paper (Nicolet et al., XFLEX HYDRO) §4: ΔP against τ·RoCoF (eq. 5/7); metrics.md",
+            Family::Paper => {
+                "Frades 2 paper (Nicolet et al., XFLEX HYDRO) §4: ΔP against τ·RoCoF (eq. 5/7); metrics.md"
+            }
             Family::RteGfmEnvelope => {
                 "RTE DTR fiche I18 test IGFM4 as DyCoV computes it (github dynawo/dyn-grid-compliance-verification: \
                  gfm/calculators/rocof.py, gfm_calculator.py, templates/PCS/gfm/PCS_RTE-IGFM4); grid-codes.md §2"
@@ -71,7 +73,9 @@ impl Family {
     /// What passes, in one sentence.
     pub fn passes(self) -> &'static str {
         match self {
-            Family::Paper => "mean ΔP within [0.8, 1.2] of τ·RoCoF, response within 0.5 s, no speed or store limit reached",
+            Family::Paper => {
+                "mean ΔP within [0.8, 1.2] of τ·RoCoF, response within 0.5 s, no speed or store limit reached"
+            }
             Family::RteGfmEnvelope => {
                 "ΔP inside the envelope of the declared H, D, X_eff (H, D swept ×/÷ 1.2 / 0.8, margins 30 % / 50 %, \
                  tunnel) within 0.005 pu, and every 0.1–10 Hz mode damped at ζ ≥ 0.4"

@@ -63,46 +63,34 @@ const PLOT_POINTS: usize = 2000;
 /// The lowest and highest frequency of a mode the damping rule applies to, Hz.
 const MODE_BAND_HZ: [f64; 2] = [0.1, 10.0];
 
-/// The family's verdicts, notes and envelope (MW, trace time) for one case.
-pub fn verdicts(
+/// The envelope case of a scored ramp window, and the settings with the unit's own T_pll and
+/// ω_b; or why there is none.
+fn envelope_case(
     s: &EnvelopeSettings,
     eq: &EquivalentSettings,
     score: &CaseScore,
+    w: &crate::scorecard::WindowScore,
     trace: &Trace,
     unit: &UnitDeclaration,
     ctx: &CaseContext,
-) -> (Vec<Verdict>, Vec<String>, Option<EnvelopeCurve>) {
-    let mut notes = Vec::new();
-    let fail = |notes: Vec<String>| {
-        (vec![Verdict::new("envelope_excursion_pu", None, None, Comparison::AtMost, s.tolerance_pu)], notes, None)
-    };
-    let Some((index, w)) = score.windows.iter().enumerate().find(|(_, w)| w.kind == WindowKind::Ramp) else {
-        notes.push("envelope_excursion_pu: the RTE envelope is drawn for a frequency ramp; this case has none scored".into());
-        return fail(notes);
-    };
+) -> Result<(RocofCase, EnvelopeSettings), String> {
     let rated = unit.rated_power_mw;
-    let f0 = unit.nominal_frequency_hz;
     let (t, f, p) = (trace.time_s(), trace.frequency_hz(), trace.power_mw());
-    let rocof_pu = (interpolate(t, f, w.end_s) - interpolate(t, f, w.start_s)) / (w.end_s - w.start_s) / f0;
+    let rocof_pu =
+        (interpolate(t, f, w.end_s) - interpolate(t, f, w.start_s)) / (w.end_s - w.start_s) / unit.nominal_frequency_hz;
     let p0_mw = score.pre_event.map_or(p[0], |b| b.power_mw);
-    let (h, d, x_eff, tpll, wb, u) = match ctx.grid_forming {
-        Some(g) => (g.h_s, g.d_pu, g.x_eff_pu, g.t_pll_s, g.wb_rad_s, g.voltage_pu),
-        None => {
-            let h = unit.declared_tau_s / 2.0;
-            (h, f64::NAN, eq.reactance_pu, s.tpll_s, s.wb_rad_s, 1.0)
-        }
-    };
+    let (h, d, x_eff, tpll, wb, u) = ctx
+        .grid_forming
+        .map_or((unit.declared_tau_s / 2.0, f64::NAN, eq.reactance_pu, s.tpll_s, s.wb_rad_s, 1.0), |g| {
+            (g.h_s, g.d_pu, g.x_eff_pu, g.t_pll_s, g.wb_rad_s, g.voltage_pu)
+        });
     if !(h > 0.0 && h.is_finite()) {
-        notes.push(format!(
+        return Err(format!(
             "envelope_excursion_pu: the unit declares no inertia (τ = {} s): no envelope to hold it to",
             unit.declared_tau_s
         ));
-        return fail(notes);
     }
     let x_total = x_eff + ctx.scr.map_or(0.0, |scr| 1.0 / scr);
-    if ctx.scr.is_none() {
-        notes.push("the profile gives no SCR: the envelope uses X_eff alone (a stiff grid)".into());
-    }
     let vv = u * s.grid_voltage_pu;
     // A unit that is not grid forming: the damping that gives the configured ε.
     let d = if d.is_finite() { d } else { 2.0 * eq.damping_ratio / (x_total / (2.0 * h * wb * vv)).sqrt() };
@@ -117,7 +105,57 @@ pub fn verdicts(
         power_range_pu: [range_mw[0] / rated, range_mw[1] / rated],
         voltage_pu: u,
     };
-    let settings = EnvelopeSettings { tpll_s: tpll, wb_rad_s: wb, ..*s };
+    Ok((case, EnvelopeSettings { tpll_s: tpll, wb_rad_s: wb, ..*s }))
+}
+
+/// How the envelope was drawn, in words.
+fn describe(case: &RocofCase, epsilon: f64, start_s: f64, grid_forming: bool) -> String {
+    use crate::numfmt::num;
+    format!(
+        "envelope of H = {} s, D = {} pu, X_tot = {} pu (ε = {}), RoCoF {} pu/s for {} s from {} s, P0 = {} pu{}",
+        num(case.h_s),
+        num((case.d_pu * 1e3).round() / 1e3),
+        num(case.x_total_pu),
+        num((epsilon * 1e3).round() / 1e3),
+        num(case.rocof_pu_per_s),
+        num(case.ramp_duration_s),
+        num(start_s),
+        num((case.p0_pu * 1e4).round() / 1e4),
+        if grid_forming {
+            ""
+        } else {
+            " — not grid forming: its equivalent H = τ/2, the configured ε and reactance"
+        }
+    )
+}
+
+/// The family's verdicts, notes and envelope (MW, trace time) for one case.
+pub fn verdicts(
+    s: &EnvelopeSettings,
+    eq: &EquivalentSettings,
+    score: &CaseScore,
+    trace: &Trace,
+    unit: &UnitDeclaration,
+    ctx: &CaseContext,
+) -> (Vec<Verdict>, Vec<String>, Option<EnvelopeCurve>) {
+    let fail = |note: String| {
+        (vec![Verdict::new("envelope_excursion_pu", None, None, Comparison::AtMost, s.tolerance_pu)], vec![note], None)
+    };
+    let Some((index, w)) = score.windows.iter().enumerate().find(|(_, w)| w.kind == WindowKind::Ramp) else {
+        return fail(
+            "envelope_excursion_pu: the RTE envelope is drawn for a frequency ramp; this case has none scored".into(),
+        );
+    };
+    let (case, settings) = match envelope_case(s, eq, score, w, trace, unit, ctx) {
+        Ok(c) => c,
+        Err(note) => return fail(note),
+    };
+    let mut notes = Vec::new();
+    if ctx.scr.is_none() {
+        notes.push("the profile gives no SCR: the envelope uses X_eff alone (a stiff grid)".into());
+    }
+    let (t, p) = (trace.time_s(), trace.power_mw());
+    let rated = unit.rated_power_mw;
     // From one onset window before the ramp (the pre-event band) to the next window or the end.
     let from = (w.start_s - 0.25).max(t[0]);
     let to = score.windows.get(index + 1).map_or(t[t.len() - 1], |n| n.start_s);
@@ -132,30 +170,13 @@ pub fn verdicts(
             worst = Some((out, t[i]));
         }
     }
-    notes.push(format!(
-        "envelope of H = {} s, D = {} pu, X_tot = {} pu (ε = {}), RoCoF {} pu/s for {} s from {} s, P0 = {} pu{}",
-        crate::numfmt::num(h),
-        crate::numfmt::num((d * 1e3).round() / 1e3),
-        crate::numfmt::num(x_total),
-        crate::numfmt::num((env.epsilon * 1e3).round() / 1e3),
-        crate::numfmt::num(rocof_pu),
-        crate::numfmt::num(case.ramp_duration_s),
-        crate::numfmt::num(w.start_s),
-        crate::numfmt::num((case.p0_pu * 1e4).round() / 1e4),
-        if ctx.grid_forming.is_some() {
-            ""
-        } else {
-            " — not grid forming: its equivalent H = τ/2, the configured ε and reactance"
-        }
-    ));
-    if let Some((out, at)) = worst {
-        if out > s.tolerance_pu {
-            notes.push(format!(
-                "envelope_excursion_pu: {} pu outside the envelope at {} s",
-                crate::numfmt::num((out * 1e4).round() / 1e4),
-                crate::numfmt::num((at * 1e3).round() / 1e3)
-            ));
-        }
+    notes.push(describe(&case, env.epsilon, w.start_s, ctx.grid_forming.is_some()));
+    if let Some((out, at)) = worst.filter(|&(o, _)| o > s.tolerance_pu) {
+        notes.push(format!(
+            "envelope_excursion_pu: {} pu outside the envelope at {} s",
+            crate::numfmt::num((out * 1e4).round() / 1e4),
+            crate::numfmt::num((at * 1e3).round() / 1e3)
+        ));
     }
     let mut verdicts = vec![Verdict::new(
         "envelope_excursion_pu",
@@ -167,7 +188,13 @@ pub fn verdicts(
     for (i, w) in score.windows.iter().enumerate() {
         if let (Some(hz), Some(z)) = (w.oscillation_hz, w.damping_ratio) {
             if (MODE_BAND_HZ[0]..=MODE_BAND_HZ[1]).contains(&hz) {
-                verdicts.push(Verdict::new("damping_ratio", Some(i), Some(z), Comparison::AtLeast, s.min_damping_ratio));
+                verdicts.push(Verdict::new(
+                    "damping_ratio",
+                    Some(i),
+                    Some(z),
+                    Comparison::AtLeast,
+                    s.min_damping_ratio,
+                ));
             }
         }
     }

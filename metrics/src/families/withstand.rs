@@ -25,12 +25,8 @@ pub fn verdicts(score: &CaseScore, unit: &UnitDeclaration) -> (Vec<Verdict>, Vec
     if let Some(s) = score.flags.store_limited_s {
         out.push(Verdict::new("store_limited_s", None, Some(s), Comparison::AtMost, 0.0));
     }
-    let uses: Vec<f64> = score
-        .windows
-        .iter()
-        .flat_map(|w| [w.speed_margin_use_transient, w.energy_margin_use])
-        .flatten()
-        .collect();
+    let uses: Vec<f64> =
+        score.windows.iter().flat_map(|w| [w.speed_margin_use_transient, w.energy_margin_use]).flatten().collect();
     let has_margin = unit.speed_bands.is_some() || unit.energy_store.is_some();
     if has_margin {
         let worst = uses.iter().copied().reduce(f64::max);
