@@ -91,6 +91,13 @@ pub fn metric_label(name: &str) -> (&'static str, &'static str) {
     match name {
         // The one case-level verdict: counted from the case's flags, not a window metric.
         "speed_limit_violations" => ("speed-limit violations", "events"),
+        // The verdicts of the grid-code families (metrics::families).
+        "envelope_excursion_pu" => ("largest excursion outside the RTE envelope", "pu"),
+        "ffr_activation_s" => ("FFR activation time from the trigger", "s"),
+        "ffr_support_s" => ("FFR support at full power", "s"),
+        "ffr_second_dip_pu" => ("dip below the pre-event power after the support", "pu"),
+        "store_limited_s" => ("time the store was empty or full", "s"),
+        "withstand_margin_use" => ("largest use of the speed or energy margin", "—"),
         _ => inertia_metrics::scorecard::MetricInfo::of(name).map_or(("", ""), |m| (m.label, m.unit)),
     }
 }

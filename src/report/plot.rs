@@ -194,6 +194,12 @@ impl CasePlot {
             soc_range: self.soc_range,
             frequency_hz: lim_points(&self.frequency_hz, "the frequency")?,
             nominal_hz: lim(self.nominal_hz, "the nominal frequency")?,
+            envelope: match &self.envelope {
+                Some((lo, hi, name)) => {
+                    Some((lim_points(lo, "the envelope")?, lim_points(hi, "the envelope")?, *name))
+                }
+                None => None,
+            },
         })
     }
 }
@@ -258,6 +264,9 @@ pub struct CasePlot {
     pub soc_range: Option<[f64; 2]>,
     pub frequency_hz: Vec<(f64, f64)>,
     pub nominal_hz: f64,
+    /// The verdict family's envelope as ΔP from the pre-event power (lower, upper), MW, and the
+    /// family's name, where it has one (`rte-gfm-envelope`).
+    pub envelope: Option<(Vec<(f64, f64)>, Vec<(f64, f64)>, &'static str)>,
 }
 
 /// Time shown before the first window and after the last, s: the pre-event level, the
@@ -311,6 +320,15 @@ impl CasePlot {
             soc_range: case.declaration.energy_store.map(|s| s.soc_range),
             frequency_hz: decimate(t, tr.frequency_hz(), view, PLOT_COLUMNS),
             nominal_hz: case.declaration.nominal_frequency_hz,
+            envelope: case.score.family.as_ref().and_then(|f| {
+                let e = f.envelope.as_ref()?;
+                let rel = |y: &[f64]| -> Vec<f64> { y.iter().map(|p| p - base.power_mw).collect() };
+                Some((
+                    decimate(&e.time_s, &rel(&e.lower_mw), view, PLOT_COLUMNS),
+                    decimate(&e.time_s, &rel(&e.upper_mw), view, PLOT_COLUMNS),
+                    f.family.name(),
+                ))
+            }),
         })
     }
 }
@@ -546,6 +564,9 @@ fn dp_panel<DB: DrawingBackend>(panel: &DrawingArea<DB, Shift>, legend_x: u32, c
         ys.extend(m.iter().map(|p| p.1));
     }
     ys.extend(c.windows.iter().flat_map(|w| [w.predicted_dp_mw, w.mean_dp_mw]).flatten());
+    if let Some((lo, hi, _)) = &c.envelope {
+        ys.extend(lo.iter().chain(hi).map(|p| p.1));
+    }
     let yr = padded(ys);
     let mut chart = panel_chart(&area, c.view_s, yr, false)?;
     mesh(&mut chart, None, "ΔP (MW)")?;
@@ -553,6 +574,11 @@ fn dp_panel<DB: DrawingBackend>(panel: &DrawingArea<DB, Shift>, legend_x: u32, c
     chart.draw_series(LineSeries::new([(c.view_s.0, 0.0), (c.view_s.1, 0.0)], GRID.stroke_width(2)))?;
     if let Some(m) = &c.dp_mech_mw {
         chart.draw_series(DashedLineSeries::new(m.iter().copied(), 7, 5, ORANGE.stroke_width(2)))?;
+    }
+    if let Some((lo, hi, _)) = &c.envelope {
+        for edge in [lo, hi] {
+            chart.draw_series(DashedLineSeries::new(edge.iter().copied(), 5, 4, GREEN.stroke_width(2)))?;
+        }
     }
     chart.draw_series(LineSeries::new(c.dp_mw.iter().copied(), BLUE.stroke_width(2)))?;
     // The mean first and thick, the prediction's dashes over it: both stay visible when equal.
@@ -570,6 +596,9 @@ fn dp_panel<DB: DrawingBackend>(panel: &DrawingArea<DB, Shift>, legend_x: u32, c
     }
     entries.push((Swatch::Dashed(INK, 2), format!("τ·RoCoF/f0·P, τ = {} s", fmt_num(c.declared_tau_s))));
     entries.push((Swatch::Line(VERMILLION, 6), "mean ΔP in window".to_owned()));
+    if let Some((_, _, name)) = &c.envelope {
+        entries.push((Swatch::Dashed(GREEN, 2), format!("envelope ({name})")));
+    }
     entries.push((Swatch::Block(SHADE), "scoring window".to_owned()));
     draw_legend(&legend, 24, &entries)
 }
@@ -979,6 +1008,7 @@ mod extreme_tests {
             soc_range: Some([0.1, 0.9]),
             frequency_hz: vec![(t.0, 50.0), (t.1, y)],
             nominal_hz: y,
+            envelope: Some((vec![(t.0, -y), (t.1, y)], vec![(t.0, y), (t.1, y)], "rte-gfm-envelope")),
         }
     }
 
