@@ -195,9 +195,7 @@ impl CasePlot {
             frequency_hz: lim_points(&self.frequency_hz, "the frequency")?,
             nominal_hz: lim(self.nominal_hz, "the nominal frequency")?,
             envelope: match &self.envelope {
-                Some((lo, hi, name)) => {
-                    Some((lim_points(lo, "the envelope")?, lim_points(hi, "the envelope")?, *name))
-                }
+                Some((lo, hi, name)) => Some((lim_points(lo, "the envelope")?, lim_points(hi, "the envelope")?, *name)),
                 None => None,
             },
         })

@@ -56,6 +56,10 @@ fn table(rows: &[Vec<String>], min_width: &[usize]) -> String {
 pub fn summary(run: &SuiteRun) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "suite {} — {}", run.id, run.title);
+    // A grid-code family judges instead of the paper's rule: say which, once.
+    if let Some(f) = run.scorecard.cases.iter().find_map(|c| c.family.as_ref()) {
+        let _ = writeln!(s, "verdicts: {} ({})", f.family.name(), f.family.passes());
+    }
     let mut rows = vec![["case [window]", "RoCoF", "mean ΔP", "τ·RoCoF", "ratio", "τ_eff", "t_resp", "verdict"]
         .map(str::to_owned)
         .to_vec()];
