@@ -262,10 +262,13 @@ pub struct CasePlot {
     pub soc_range: Option<[f64; 2]>,
     pub frequency_hz: Vec<(f64, f64)>,
     pub nominal_hz: f64,
-    /// The verdict family's envelope as ΔP from the pre-event power (lower, upper), MW, and the
-    /// family's name, where it has one (`rte-gfm-envelope`).
-    pub envelope: Option<(Vec<(f64, f64)>, Vec<(f64, f64)>, &'static str)>,
+    /// The verdict family's envelope, where it has one (`rte-gfm-envelope`).
+    pub envelope: Option<EnvelopeMark>,
 }
+
+/// A verdict family's envelope as the ΔP panel draws it: lower and upper edge as ΔP from the
+/// pre-event power, MW, and the family's name.
+pub type EnvelopeMark = (Vec<(f64, f64)>, Vec<(f64, f64)>, &'static str);
 
 /// Time shown before the first window and after the last, s: the pre-event level, the
 /// response and the first swings after it. The whole trace is in trace.csv.
