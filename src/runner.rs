@@ -200,7 +200,14 @@ pub fn family_context(unit: &UnitFile, profile: Option<&ProfileFile>) -> CaseCon
     let power_range_mw = match unit.technology {
         Technology::GridForming => unit.grid_forming.and_then(|g| g.power_range_mw),
         Technology::GridFollowing => unit.grid_following.and_then(|g| g.power_range_mw),
-        Technology::VariableSpeed => unit.mode.map(|m| unit.converter_power_range_mw(m)),
+        // A station's range is its machines' summed (a hydraulic short circuit: turbine and pump).
+        Technology::VariableSpeed => unit.mode.map(|m| {
+            let r = unit.converter_power_range_mw(m);
+            unit.second_unit.as_ref().map_or(r, |s| {
+                let o = unit.converter_power_range_mw(s.mode);
+                [r[0] + o[0], r[1] + o[1]]
+            })
+        }),
         _ => None,
     };
     let ffr = unit.ffr.filter(|f| f.enabled).map(|f| f.resolve(unit.nominal_frequency_hz));
