@@ -69,11 +69,27 @@ fn every_bundled_file_names_and_meets_its_schema() {
             assert!(e.is_empty(), "{}: {e:?}", file.display());
         }
     }
+    // The grid-code library: each code's profiles and its suite, two folders down.
+    for code in std::fs::read_dir(bundled("grid-codes")).unwrap() {
+        let code = code.unwrap().path();
+        for file in bundled_files(&format!("grid-codes/{}", code.file_name().unwrap().to_string_lossy())) {
+            let suite = file.file_name().is_some_and(|n| n == "suite.toml");
+            let (kind, name) = if suite { (SchemaKind::Suite, "suite") } else { (SchemaKind::Profile, "profile") };
+            let text = std::fs::read_to_string(&file).unwrap();
+            let directive = format!("#:schema ../../schemas/{name}.json");
+            assert_eq!(text.lines().next(), Some(directive.as_str()), "{}", file.display());
+            let e = errors(&validator(kind), &toml_as_json(&text));
+            assert!(e.is_empty(), "{}: {e:?}", file.display());
+        }
+    }
     // The scorecard schema holds the committed baseline.
-    let base = root().join("reports/baseline/frades2-paper/scores.json");
-    let card: Value = serde_json::from_str(&std::fs::read_to_string(base).unwrap()).unwrap();
-    let e = errors(&validator(SchemaKind::Scores), &card);
-    assert!(e.is_empty(), "{e:?}");
+    // (and one judged by a grid-code family, whose cases carry `family`).
+    for suite in ["frades2-paper", "grid-codes-rte"] {
+        let base = root().join(format!("reports/baseline/{suite}/scores.json"));
+        let card: Value = serde_json::from_str(&std::fs::read_to_string(base).unwrap()).unwrap();
+        let e = errors(&validator(SchemaKind::Scores), &card);
+        assert!(e.is_empty(), "{suite}: {e:?}");
+    }
 }
 
 /// Whether the loader of `kind` accepts `text` (written to a file and loaded as a user's file).
