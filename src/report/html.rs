@@ -95,6 +95,7 @@ pub fn metric_label(name: &str) -> (&'static str, &'static str) {
         "envelope_excursion_pu" => ("largest excursion outside the RTE envelope", "pu"),
         "ffr_activation_s" => ("FFR activation time from the trigger", "s"),
         "ffr_support_s" => ("FFR support at full power", "s"),
+        "ffr_deactivation_pu_per_s" => ("FFR withdrawal rate, of the capacity per second", "1/s"),
         "ffr_second_dip_pu" => ("dip below the pre-event power after the support", "pu"),
         "store_limited_s" => ("time the store was empty or full", "s"),
         "withstand_margin_use" => ("largest use of the speed or energy margin", "—"),

@@ -291,6 +291,21 @@ fn ffr_family_times_activation_and_support_against_the_requirement() {
     assert!(!pass && (sup.unwrap() - 4.1).abs() < 0.02, "{sup:?}");
     let (sup, pass) = verdict(&fast, "ffr_support_s");
     assert!(pass && (sup.unwrap() - 10.1).abs() < 0.02, "{sup:?}");
+    let (rate, pass) = verdict(&fast, "ffr_deactivation_pu_per_s");
+    assert!(pass && (rate.unwrap() - 0.1).abs() < 0.002, "{rate:?}");
+    // Withdrawn at 40 %/s after 10 s: faster than 20 %/s, so 5 s of support are not enough.
+    let mut quick = ffr_trace(0.94, 10.0);
+    let p: Vec<f64> = quick
+        .power_mw()
+        .iter()
+        .zip(quick.time_s())
+        .map(|(&p, &t)| if t > 12.2 { 50.0 + ((p - 50.0) - 3.0 * (t - 12.2)).max(0.0) } else { p })
+        .collect();
+    quick = Trace::new(quick.time_s().to_vec(), quick.frequency_hz().to_vec(), p).unwrap();
+    let s = ffr_verdicts(&quick, req);
+    let (rate, pass) = verdict(&s, "ffr_deactivation_pu_per_s");
+    assert!(!pass && rate.unwrap() > 0.2, "{rate:?}");
+    assert!(!s.pass);
     assert_eq!(verdict(&fast, "ffr_second_dip_pu"), (Some(0.0), true));
 }
 

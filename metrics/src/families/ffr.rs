@@ -180,21 +180,36 @@ pub fn verdicts(
     } else if m.activation_s.is_none() {
         notes.push(format!("ffr_activation_s: ΔP never reached {} % of the capacity", s.full_fraction * 100.0));
     }
-    let rate = m.deactivation_pu_per_s;
-    let fast = rate.is_some_and(|r| r > req.max_deactivation_pu_per_s);
-    let need = if fast { req.support_fast_deactivation_s } else { req.support_s };
-    if let Some(r) = rate {
+    // Held for the long support: how fast it is withdrawn does not matter. Otherwise the short
+    // support suffices only at a slow enough withdrawal.
+    let long = m.support_s.is_some_and(|s| s >= req.support_fast_deactivation_s);
+    if let Some(r) = m.deactivation_pu_per_s {
         notes.push(format!(
-            "deactivation at {} of the capacity per second: {} s of support required",
-            crate::numfmt::num((r * 1e3).round() / 1e3),
-            crate::numfmt::num(need)
+            "deactivation at {} of the capacity per second",
+            crate::numfmt::num((r * 1e3).round() / 1e3)
         ));
     }
-    let verdicts = vec![
-        Verdict::new("ffr_activation_s", None, m.activation_s, Comparison::AtMost, req.activation_s),
-        Verdict::new("ffr_support_s", None, m.support_s, Comparison::AtLeast, need),
-        Verdict::new("ffr_second_dip_pu", None, m.second_dip_pu, Comparison::AtMost, req.max_second_dip_pu),
-    ];
+    let mut verdicts =
+        vec![Verdict::new("ffr_activation_s", None, m.activation_s, Comparison::AtMost, req.activation_s)];
+    if long {
+        verdicts.push(Verdict::new(
+            "ffr_support_s",
+            None,
+            m.support_s,
+            Comparison::AtLeast,
+            req.support_fast_deactivation_s,
+        ));
+    } else {
+        verdicts.push(Verdict::new("ffr_support_s", None, m.support_s, Comparison::AtLeast, req.support_s));
+        verdicts.push(Verdict::new(
+            "ffr_deactivation_pu_per_s",
+            None,
+            m.deactivation_pu_per_s,
+            Comparison::AtMost,
+            req.max_deactivation_pu_per_s,
+        ));
+    }
+    verdicts.push(Verdict::new("ffr_second_dip_pu", None, m.second_dip_pu, Comparison::AtMost, req.max_second_dip_pu));
     (verdicts, notes)
 }
 

@@ -81,8 +81,8 @@ impl Family {
                  tunnel) within 0.005 pu, and every 0.1–10 Hz mode damped at ζ ≥ 0.4"
             }
             Family::Ffr => {
-                "full FFR power within the activation time after the trigger, held for the support time, and no \
-                 second dip below the declared limit"
+                "full FFR power within the activation time after the trigger, held for the support time (the short \
+                 one only at a slow enough withdrawal), and no second dip below the declared limit"
             }
             Family::Withstand => {
                 "no excursion beyond the transient speed band, no store empty or full, no limiter holding the \
