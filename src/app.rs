@@ -148,6 +148,7 @@ pub fn execute(cmd: Command, progress: &dyn Progress) -> Result<Outcome> {
             let dir = sweep::write(&out, &result)?;
             Ok(Outcome::text(sweep::output::summary(&result, &dir), Status::Pass))
         }
+        Command::Validate(args) => validate_cmd(&args),
         Command::Schema { kind } => Ok(Outcome::text(crate::schema::json(kind), Status::Pass)),
         Command::Merge { shards, out } => {
             let merged = sweep::merge(&shards)?;
@@ -266,6 +267,36 @@ fn phasor_options(p: &crate::cli::PhasorArgs, nominal_hz: Option<f64>) -> Result
         reporting_rate_hz: p.rate,
         nominal_hz,
     })
+}
+
+/// `validate`: replay, compare, reconcile (and calibrate); the report folder and its summary.
+fn validate_cmd(a: &crate::cli::ValidateArgs) -> Result<Outcome> {
+    use crate::validate;
+    if let Some(pu) = a.min_rocof_pu.filter(|pu| !(pu.is_finite() && *pu > 0.0)) {
+        return Err(Error::Usage(format!("--min-rocof-pu: must be a positive number, got {pu}")));
+    }
+    let stem = a.recording.file_stem().map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
+    let stem: String =
+        stem.chars().map(|c| if c.is_ascii_alphanumeric() || matches!(c, '-' | '_') { c } else { '_' }).collect();
+    let out = a.out.clone().unwrap_or_else(|| Path::new("reports").join(format!("validate-{stem}")));
+    report::write::check_report_target(&out, validate::VALIDATION_FILE)?;
+    let req = validate::ValidateRequest {
+        unit_path: a.unit.clone(),
+        recording_path: a.recording.clone(),
+        import: ImportOptions {
+            columns: a.columns.as_deref().map(ColumnMap::parse).transpose()?.unwrap_or_default(),
+            units: a.units.as_deref().map(Units::parse).transpose()?.unwrap_or_default(),
+            ..ImportOptions::default()
+        },
+        thresholds: validate::ThresholdTable::from_arg(&a.thresholds)?,
+        step_s: a.step,
+        fit: a.fit.iter().map(|k| k.trim().to_owned()).filter(|k| !k.is_empty()).collect(),
+        min_rocof_pu_per_s: a.min_rocof_pu,
+    };
+    let v = validate::validate(&req)?;
+    let dir = validate::render::write(&v, &out, formats(&a.format))?;
+    let status = if v.pass { Status::Pass } else { Status::Fail };
+    Ok(Outcome::text(validate::render::summary(&v, Some(&dir)), status))
 }
 
 /// `phasors`: a three-phase recording's derived trace as CSV.

@@ -199,6 +199,14 @@ Exit codes: 0 merged (byte for byte the unsharded sweep), 2 a shard missing, rep
 --units frequency=Hz,power=MW --out reports/recording\n\n\
 Exit codes: 0 every verdict passes, 1 some verdict fails, 2 bad input (the file and line are named).")]
     Score(ScoreArgs),
+    /// Validate a unit model against a field recording: impose the recorded frequency, compare
+    /// the simulated power with the measured one around each event (ME, MAE, MXE per window),
+    /// reconcile τ_eff, and with --fit calibrate unit-file keys.
+    #[command(after_help = "Example: inertia-score validate --unit my-unit.toml --recording test.cfg \
+--thresholds field-test --fit controller.kd_s --out reports/validation\n\n\
+Exit codes: 0 every error within its threshold and τ_eff consistent, 1 some window or τ_eff fails (named; the \
+report is written), 2 bad input (no frequency channel, a frequency that never moves, a bad key; named).")]
+    Validate(ValidateArgs),
     /// Print the JSON Schema of a unit, profile or suite file, or of scores.json.
     Schema {
         #[arg(value_enum, value_name = "KIND")]
@@ -312,6 +320,49 @@ pub struct ScoreArgs {
     /// voltages and currents.
     #[command(flatten)]
     pub phasor: PhasorArgs,
+}
+
+/// Arguments of `validate`.
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// The unit file of the tested unit.
+    #[arg(long, value_name = "UNIT.toml")]
+    pub unit: PathBuf,
+    /// The recording: a CSV file, or a COMTRADE .cfg (its .dat beside it), with time, frequency
+    /// and active power (and speed, when measured).
+    #[arg(long, value_name = "REC")]
+    pub recording: PathBuf,
+    /// Which columns hold the recording, as for `score`:
+    /// time=NAME,frequency=NAME,power=NAME,speed=NAME.
+    #[arg(long, value_name = "MAP")]
+    pub columns: Option<String>,
+    /// Units of the columns, as for `score`: frequency=Hz|mHz|pu, power=W|kW|MW|GW|pu, speed=rpm|pu.
+    #[arg(long, value_name = "MAP")]
+    pub units: Option<String>,
+    /// Error thresholds: `simulation` (the reference is a simulation), `field-test` (a
+    /// measurement; DyCoV's looser table), or a TOML file with DyCoV's key names
+    /// (thr_P_mxe_before, …).
+    #[arg(long, value_name = "TABLE", default_value = "field-test")]
+    pub thresholds: String,
+    /// Report folder (default: reports/validate-<recording name>/).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Report files to write: json, csv (trace.csv), png (overlay.png), html (index.html);
+    /// validation.json is always written [default: all].
+    #[arg(long, value_enum, value_name = "FORMAT", value_delimiter = ',')]
+    pub format: Vec<ReportFormat>,
+    /// Calibrate these unit-file keys (dotted, as `sweep` takes them: controller.kd_s,
+    /// controller.tau_d_s, tau_m_s, machine.damping_ratio) by least squares on the power error;
+    /// the calibrated unit file is written into the report folder.
+    #[arg(long, value_name = "KEY,…", value_delimiter = ',')]
+    pub fit: Vec<String>,
+    /// Integration step of the replay, s, in (0, 0.01].
+    #[arg(long, value_name = "S", default_value_t = 5e-3, allow_negative_numbers = true)]
+    pub step: f64,
+    /// Event detection: smallest |RoCoF| of an event, pu of nominal frequency per second
+    /// [default: 0.002].
+    #[arg(long = "min-rocof-pu", value_name = "PU_PER_S")]
+    pub min_rocof_pu: Option<f64>,
 }
 
 /// A kind of report file (`run --format`).

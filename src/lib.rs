@@ -21,5 +21,6 @@ pub mod runner;
 pub mod schema;
 pub mod solver;
 pub mod sweep;
+pub mod validate;
 
 pub use error::{Error, Result};

@@ -24,4 +24,5 @@ mod snapshots;
 mod sweep;
 mod synth;
 mod technologies;
+mod validate;
 mod writes;
