@@ -67,7 +67,7 @@ impl Coord {
         let v = if self.log { x.exp() } else { x };
         v.clamp(self.lo, self.hi)
     }
-    fn from_value(&self, v: f64) -> f64 {
+    fn coordinate(&self, v: f64) -> f64 {
         if self.log {
             v.ln()
         } else {
@@ -171,7 +171,7 @@ pub fn fit(
     let problem =
         Residuals { replay, coords: &coords, idx: &idx, measured: measured_mw, rated_mw, evaluations: 0.into() };
     let fail = |m: String| Error::Scoring { context: format!("--fit {}", keys.join(",")), message: m };
-    let x0: Vec<f64> = coords.iter().zip(&start).map(|(c, &v)| c.from_value(v)).collect();
+    let x0: Vec<f64> = coords.iter().zip(&start).map(|(c, &v)| c.coordinate(v)).collect();
     let (r0, _) =
         problem.at_values(&start).ok_or_else(|| fail("the unit as given does not replay on the recording".into()))?;
     // The initial simplex: the start and one step of 20 % (log) or 10 % of the range per key.

@@ -314,38 +314,91 @@ pub fn validate(req: &ValidateRequest) -> Result<Validation> {
     let rated_rpm = unit.speed_base_rpm().filter(|_| trace.speed_rpm().is_some());
     let judged_mw = fitted.as_ref().map_or(&sim.power_mw, |(_, s)| &s.power_mw);
     let mut failures = Vec::new();
-    let windows: Vec<WindowResult> = compare
-        .iter()
-        .map(|w| {
-            let limits = match w.part {
-                windows::Part::Before => th.before,
-                windows::Part::During => th.during,
-                windows::Part::After => th.after,
-            };
-            let power = windows::errors(&t, &sim.power_mw, trace.power_mw(), w, rated_mw);
-            let power_fitted =
-                fitted.as_ref().map(|(_, s)| windows::errors(&t, &s.power_mw, trace.power_mw(), w, rated_mw));
-            let judged = windows::errors(&t, judged_mw, trace.power_mw(), w, rated_mw);
-            let speed = match (trace.speed_rpm(), &sim.speed_rpm, rated_rpm) {
-                (Some(m), Some(s), Some(base)) => Some(windows::errors(&t, s, m, w, base)),
-                _ => None,
-            };
-            let mut wf = Vec::new();
-            for (name, v, lim) in [
-                ("MXE", judged.mxe, limits.mxe),
-                ("ME", judged.me.map(f64::abs), limits.me),
-                ("MAE", judged.mae, limits.mae),
-            ] {
-                if let Some(v) = v.filter(|v| *v > lim) {
-                    wf.push(format!("{name} {} > {} pu", fmt3(v), num(lim)));
-                }
-            }
-            failures.extend(wf.iter().map(|f| format!("{}: {f}", w.label())));
-            WindowResult { window: w.clone(), power, power_fitted, speed, limits, pass: wf.is_empty(), failures: wf }
-        })
-        .collect();
+    let fitted_s = fitted.as_ref().map(|(_, s)| s);
+    let windows: Vec<WindowResult> =
+        compare.iter().map(|w| judge(w, &trace, &sim, fitted_s, (rated_mw, rated_rpm), th, &mut failures)).collect();
+    let inertia = reconcile(&t, &trace, &events, judged_mw, (rated_mw, f0), th, &mut failures);
+    let series = Series {
+        time_s: t.clone(),
+        frequency_hz: trace.frequency_hz().to_vec(),
+        measured_mw: trace.power_mw().to_vec(),
+        simulated_mw: sim.power_mw.clone(),
+        fitted_mw: fitted.as_ref().map(|(_, s)| s.power_mw.clone()),
+        measured_rpm: trace.speed_rpm().map(<[f64]>::to_vec),
+        simulated_rpm: sim.speed_rpm.clone(),
+    };
+    Ok(Validation {
+        tool: tool_info(),
+        unit: unit.id.clone(),
+        unit_path: req.unit_path.display().to_string(),
+        recording: rec.display().to_string(),
+        rated_power_mw: rated_mw,
+        rated_speed_rpm: rated_rpm,
+        nominal_frequency_hz: f0,
+        step_s: req.step_s,
+        thresholds: th.clone(),
+        initial_power_mw: p0,
+        initial_speed_rpm: s0,
+        events,
+        windows,
+        inertia,
+        fit: fitted.map(|(r, _)| r),
+        pass: failures.is_empty(),
+        failures,
+        series,
+    })
+}
+
+/// One window's errors (of the unit as given, calibrated, and of speed) and its verdicts; the
+/// failures are added to `failures`.
+fn judge(
+    w: &CompareWindow,
+    trace: &Trace,
+    sim: &Sampled,
+    fitted: Option<&Sampled>,
+    (rated_mw, rated_rpm): (f64, Option<f64>),
+    th: &ThresholdTable,
+    failures: &mut Vec<String>,
+) -> WindowResult {
+    let t = trace.time_s();
+    let judged_mw = fitted.map_or(&sim.power_mw, |s| &s.power_mw);
+    let limits = match w.part {
+        windows::Part::Before => th.before,
+        windows::Part::During => th.during,
+        windows::Part::After => th.after,
+    };
+    let power = windows::errors(t, &sim.power_mw, trace.power_mw(), w, rated_mw);
+    let power_fitted = fitted.map(|s| windows::errors(t, &s.power_mw, trace.power_mw(), w, rated_mw));
+    let judged = windows::errors(t, judged_mw, trace.power_mw(), w, rated_mw);
+    let speed = match (trace.speed_rpm(), &sim.speed_rpm, rated_rpm) {
+        (Some(m), Some(s), Some(base)) => Some(windows::errors(t, s, m, w, base)),
+        _ => None,
+    };
+    let mut wf = Vec::new();
+    for (name, v, lim) in
+        [("MXE", judged.mxe, limits.mxe), ("ME", judged.me.map(f64::abs), limits.me), ("MAE", judged.mae, limits.mae)]
+    {
+        if let Some(v) = v.filter(|v| *v > lim) {
+            wf.push(format!("{name} {} > {} pu", fmt3(v), num(lim)));
+        }
+    }
+    failures.extend(wf.iter().map(|f| format!("{}: {f}", w.label())));
+    WindowResult { window: w.clone(), power, power_fitted, speed, limits, pass: wf.is_empty(), failures: wf }
+}
+
+/// τ_eff of the recording and of the model per event, and whether they agree; a failure is
+/// added to `failures` for each event that does not.
+fn reconcile(
+    t: &[f64],
+    trace: &Trace,
+    events: &[EventSpan],
+    judged_mw: &[f64],
+    (rated_mw, f0): (f64, f64),
+    th: &ThresholdTable,
+    failures: &mut Vec<String>,
+) -> Vec<InertiaResult> {
     let rocof =
-        sliding_rocof(&t, trace.frequency_hz(), effective_window_s(&t, inertia_metrics::detect::ROCOF_WINDOWS_S[0]));
+        sliding_rocof(t, trace.frequency_hz(), effective_window_s(t, inertia_metrics::detect::ROCOF_WINDOWS_S[0]));
     let rocof_pu: Vec<Option<f64>> = rocof.iter().map(|r| r.map(|r| r / f0)).collect();
     let mut inertia = Vec::new();
     for (i, e) in events.iter().enumerate() {
@@ -353,7 +406,7 @@ pub fn validate(req: &ValidateRequest) -> Result<Validation> {
         let prev_end = if i == 0 { t[0] } else { events[i - 1].end_s };
         let from = (e.onset_s - PRE_EVENT_S).max(prev_end);
         let dp = |p: &[f64]| {
-            let base = mean_over(&t, p, from, e.onset_s).unwrap_or(p[0]);
+            let base = mean_over(t, p, from, e.onset_s).unwrap_or(p[0]);
             p.iter().map(|x| (x - base) / rated_mw).collect::<Vec<_>>()
         };
         let recording = windows::tau_fit(&idx, &dp(trace.power_mw()), &rocof_pu, th.confidence);
@@ -394,35 +447,7 @@ pub fn validate(req: &ValidateRequest) -> Result<Validation> {
             pass,
         });
     }
-    let series = Series {
-        time_s: t.clone(),
-        frequency_hz: trace.frequency_hz().to_vec(),
-        measured_mw: trace.power_mw().to_vec(),
-        simulated_mw: sim.power_mw.clone(),
-        fitted_mw: fitted.as_ref().map(|(_, s)| s.power_mw.clone()),
-        measured_rpm: trace.speed_rpm().map(<[f64]>::to_vec),
-        simulated_rpm: sim.speed_rpm.clone(),
-    };
-    Ok(Validation {
-        tool: tool_info(),
-        unit: unit.id.clone(),
-        unit_path: req.unit_path.display().to_string(),
-        recording: rec.display().to_string(),
-        rated_power_mw: rated_mw,
-        rated_speed_rpm: rated_rpm,
-        nominal_frequency_hz: f0,
-        step_s: req.step_s,
-        thresholds: th.clone(),
-        initial_power_mw: p0,
-        initial_speed_rpm: s0,
-        events,
-        windows,
-        inertia,
-        fit: fitted.map(|(r, _)| r),
-        pass: failures.is_empty(),
-        failures,
-        series,
-    })
+    inertia
 }
 
 /// Three significant decimals for the messages (errors in pu, τ in s).

@@ -135,7 +135,7 @@ impl ThresholdTable {
             problems.push(Problem::new("tau_tolerance_pu", format!("must be in [0, 1], got {}", num(tol))));
         }
         let confidence = f.confidence.unwrap_or(DEFAULT_CONFIDENCE);
-        if !(confidence >= 0.5 && confidence < 1.0) {
+        if !(0.5..1.0).contains(&confidence) {
             problems.push(Problem::new("confidence", format!("must be in [0.5, 1), got {}", num(confidence))));
         }
         if !problems.is_empty() {
