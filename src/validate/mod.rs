@@ -99,6 +99,10 @@ pub struct Validation {
     pub initial_power_mw: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_speed_rpm: Option<f64>,
+    /// What the import noticed in the recording (dropped columns, values at a recorder's
+    /// limit, …), as `score` lists it.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub data_quality: Vec<inertia_metrics::QualityCheck>,
     pub events: Vec<EventSpan>,
     pub windows: Vec<WindowResult>,
     pub inertia: Vec<InertiaResult>,
@@ -131,7 +135,6 @@ pub struct Replay {
     pub profile: ProfileFile,
     pub step_s: f64,
     pub time_s: Vec<f64>,
-    pub case_id: String,
 }
 
 impl Replay {
@@ -262,7 +265,7 @@ pub fn validate(req: &ValidateRequest) -> Result<Validation> {
     };
     let rec = &req.recording_path;
     let imported = import::import(rec, &req.import, &bases).map_err(|e| no_frequency(e, &req.import))?;
-    let trace = imported.trace;
+    let import::Imported { trace, checks: data_quality, .. } = imported;
     let t = trace.time_s().to_vec();
     let pu = req.min_rocof_pu_per_s.unwrap_or(inertia_metrics::detect::DEFAULT_MIN_ROCOF_PU_PER_S);
     let (ramps, _) = detect_events(&trace, &DetectOptions { nominal_frequency_hz: f0, min_rocof_pu_per_s: pu });
@@ -303,7 +306,7 @@ pub fn validate(req: &ValidateRequest) -> Result<Validation> {
         }
     }
     let profile = recorded_profile(&format!("recording-{}", unit.id), &trace, f0, rec)?;
-    let replay = Replay { unit_doc: doc, profile, step_s: req.step_s, time_s: t.clone(), case_id: unit.id.clone() };
+    let replay = Replay { unit_doc: doc, profile, step_s: req.step_s, time_s: t.clone() };
     let sim = replay.run(&[]).map_err(|m| replay_error(&req.unit_path, rec, &m))?;
     let fitted = if req.fit.is_empty() {
         None
@@ -339,6 +342,7 @@ pub fn validate(req: &ValidateRequest) -> Result<Validation> {
         thresholds: th.clone(),
         initial_power_mw: p0,
         initial_speed_rpm: s0,
+        data_quality,
         events,
         windows,
         inertia,
