@@ -316,3 +316,46 @@ fn calibrated(unit_path: &Path, keys: &[FittedKey]) -> Result<String> {
         .collect();
     Ok(format!("# Calibrated by inertia-score validate --fit: {}\n{doc}", what.join(", ")))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bound_names_its_key_and_wildcards_match_one_level() {
+        let find = |k: &str| UNIT.iter().find(|b| bound_matches(b, k)).map(|b| b.key);
+        assert_eq!(find("controller.kd_s"), Some("controller.kd_s"));
+        assert_eq!(find("waterway.penstock.loss_pu"), Some("waterway.*.loss_pu"));
+        assert_eq!(find("waterway.loss_pu"), None);
+        assert_eq!(find("name"), None);
+    }
+
+    #[test]
+    fn the_calibrated_file_keeps_comments_and_sets_the_keys() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("u.toml");
+        std::fs::write(&path, "# head\nid = \"u\"\n\n[controller]\nkd_s = 8.0   # the gain\ntau_d_s = 0.1\n").unwrap();
+        let keys = [
+            FittedKey {
+                key: "controller.kd_s".into(),
+                initial: 8.0,
+                value: 7.5,
+                half_width: Some(0.25),
+                bounds: [0.01, 100.0],
+            },
+            FittedKey {
+                key: "controller.tau_d_s".into(),
+                initial: 0.1,
+                value: 0.125,
+                half_width: None,
+                bounds: [1e-4, 10.0],
+            },
+        ];
+        let text = calibrated(&path, &keys).unwrap();
+        assert_eq!(
+            text,
+            "# Calibrated by inertia-score validate --fit: controller.kd_s 8 → 7.5 ± 0.25, controller.tau_d_s 0.1 → 0.125\n\
+             # head\nid = \"u\"\n\n[controller]\nkd_s = 7.5   # the gain\ntau_d_s = 0.125\n"
+        );
+    }
+}

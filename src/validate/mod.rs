@@ -492,3 +492,26 @@ fn no_frequency(e: Error, opts: &ImportOptions) -> Error {
         other => other,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::centred_average;
+
+    #[test]
+    fn the_smoothing_keeps_a_parabola_and_takes_noise_off() {
+        let t: Vec<f64> = (0..200).map(|i| f64::from(i) * 0.02).collect();
+        let y: Vec<f64> = t.iter().map(|x| 50.0 - 0.3 * x * x + 0.1 * x).collect();
+        let s = centred_average(&t, &y, 0.4);
+        for (a, b) in s.iter().zip(&y) {
+            assert!((a - b).abs() < 1e-9, "a quadratic fit is exact on a parabola: {a} vs {b}");
+        }
+        // Alternating ±5 mHz (the worst slope noise): over 21 samples it nearly vanishes.
+        let n: Vec<f64> = (0..200).map(|i| 50.0 + if i % 2 == 0 { 0.005 } else { -0.005 }).collect();
+        let s = centred_average(&t, &n, 0.4);
+        assert!(s[20..180].iter().all(|v| (v - 50.0).abs() < 0.005 * 0.2), "{:?}", &s[20..25]);
+        // A record coarser than the width is imposed as recorded.
+        let coarse: Vec<f64> = (0..20).map(f64::from).collect();
+        let c: Vec<f64> = coarse.iter().map(|x| (x * 1.7).sin()).collect();
+        assert_eq!(centred_average(&coarse, &c, 0.4), c);
+    }
+}
