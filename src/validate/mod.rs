@@ -456,7 +456,13 @@ fn reconcile(
 
 /// Three significant decimals for the messages (errors in pu, τ in s).
 pub fn fmt3(v: f64) -> String {
-    format!("{v:.3}")
+    let s = format!("{v:.3}");
+    // A tiny negative error is no error: `-0.000` reads as a sign that is not there.
+    if s == "-0.000" {
+        "0.000".to_owned()
+    } else {
+        s
+    }
 }
 
 fn set_key(doc: &mut toml::Value, key: &str, v: f64) -> Result<()> {
@@ -485,7 +491,7 @@ fn no_frequency(e: Error, opts: &ImportOptions) -> Error {
                 kind,
                 message: format!(
                     "{message}; a validation imposes the recorded frequency on the unit, so the recording needs a \
-                     frequency channel (name it with --columns frequency=NAME)"
+                     frequency channel"
                 ),
             }
         }

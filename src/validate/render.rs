@@ -240,7 +240,7 @@ fn page(v: &Validation, chart: &str) -> String {
         h,
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Validation of {u}</title>\
          <style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:3px 8px;text-align:right}}\
-         .FAIL{{color:#b00}}.PASS{{color:#070}}</style></head><body>\n<h1>Validation of {u}: <span class=\"{verdict}\">{verdict}</span></h1>\n\
+         svg{{max-width:100%;height:auto}}.FAIL{{color:#b00}}.PASS{{color:#070}}</style></head><body>\n<h1>Validation of {u}: <span class=\"{verdict}\">{verdict}</span></h1>\n\
          <p>Unit file <code>{up}</code>, recording <code>{r}</code>, thresholds <b>{th}</b>; the replay starts at {p0} MW and \
          integrates with a step of {step} s.</p>\n",
         u = esc(&v.unit),
