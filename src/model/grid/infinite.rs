@@ -1,12 +1,29 @@
 //! Infinite bus with an imposed frequency (model-spec §8.5): ν_g(t) = 1 + Δf(t)/f₀, Δf piecewise
 //! linear through the profile's points and held after the last one. Evaluated analytically,
-//! never integrated.
+//! never integrated. What does not live here: reading the profile (config) and the grid's
+//! impedance (the units that have an angle take it).
+//!
+//! The integrator asks for times that move forward by a step at most (the RK stages of one step,
+//! then the next step), so the segment is found by a cursor that starts where the last lookup
+//! ended and walks to the segment holding `t`: O(1) per evaluation however many points the
+//! profile has, and the same segment (hence the same bits) as a binary search.
 
-#[derive(Debug, Clone, PartialEq)]
+use std::cell::Cell;
+
+#[derive(Debug, Clone)]
 pub struct FrequencyProfile {
     times_s: Vec<f64>,
     deviation_hz: Vec<f64>,
     nominal_hz: f64,
+    /// Index of the segment of the last lookup (`times_s[i] <= t < times_s[i + 1]`).
+    cursor: Cell<usize>,
+}
+
+/// Two profiles are equal when their points and nominal frequency are; the cursor is a cache.
+impl PartialEq for FrequencyProfile {
+    fn eq(&self, other: &Self) -> bool {
+        self.times_s == other.times_s && self.deviation_hz == other.deviation_hz && self.nominal_hz == other.nominal_hz
+    }
 }
 
 impl FrequencyProfile {
@@ -17,12 +34,36 @@ impl FrequencyProfile {
             times_s: points.iter().map(|p| p[0]).collect(),
             deviation_hz: points.iter().map(|p| p[1]).collect(),
             nominal_hz,
+            cursor: Cell::new(0),
         }
     }
 
-    /// Grid frequency deviation at `t`, Hz.
+    /// Grid frequency deviation at `t`, Hz: linear between the points, held before the first
+    /// and after the last (as `inertia_metrics::numeric::interpolate`, bit for bit).
     pub fn deviation_hz(&self, t: f64) -> f64 {
-        inertia_metrics::numeric::interpolate(&self.times_s, &self.deviation_hz, t)
+        let (ts, ys) = (&self.times_s, &self.deviation_hz);
+        let n = ts.len();
+        if n == 0 {
+            return f64::NAN;
+        }
+        if t <= ts[0] {
+            return ys[0];
+        }
+        if t >= ts[n - 1] {
+            return ys[n - 1];
+        }
+        // Here ts[0] < t < ts[n − 1]: the segment i with ts[i] <= t < ts[i + 1] exists.
+        let mut i = self.cursor.get().min(n - 2);
+        while t < ts[i] {
+            i -= 1;
+        }
+        while t >= ts[i + 1] {
+            i += 1;
+        }
+        self.cursor.set(i);
+        let (t0, t1) = (ts[i], ts[i + 1]);
+        let w = (t - t0) / (t1 - t0);
+        ys[i] + w * (ys[i + 1] - ys[i])
     }
 
     /// Grid speed ν_g at `t`, per unit of nominal frequency.
@@ -38,5 +79,29 @@ impl FrequencyProfile {
     /// Largest |Δf| of the profile, Hz.
     pub fn max_abs_deviation_hz(&self) -> f64 {
         self.deviation_hz.iter().fold(0.0, |m, v| m.max(v.abs()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::FrequencyProfile;
+    use inertia_metrics::numeric::interpolate;
+
+    /// The cursor finds the same segment as a search, whichever way and however far `t` moves,
+    /// so the deviation is the interpolation's to the bit.
+    #[test]
+    fn the_cursor_gives_the_interpolation_bit_for_bit_in_any_order() {
+        let points: Vec<[f64; 2]> =
+            (0..200).map(|i| [f64::from(i) * 0.37 - 5.0, (f64::from(i) * 0.9).sin() * 0.4]).collect();
+        let (ts, ys): (Vec<f64>, Vec<f64>) = points.iter().map(|p| (p[0], p[1])).unzip();
+        let g = FrequencyProfile::new(&points, 60.0);
+        let mut probes: Vec<f64> = (0..4000).map(|k| f64::from(k) * 0.0197 - 7.0).collect();
+        probes.extend(ts.iter().copied());
+        probes.extend([80.0, -9.0, 30.0, 30.0, 1e-3, 73.0 - 5.0, ts[57], ts[3]]);
+        for &t in &probes {
+            assert_eq!(g.deviation_hz(t).to_bits(), interpolate(&ts, &ys, t).to_bits(), "t = {t}");
+        }
+        assert_eq!(g.nu_g(ts[10]), 1.0 + ys[10] / 60.0);
+        assert_eq!(FrequencyProfile::new(&[], 50.0).deviation_hz(1.0).is_nan(), interpolate(&[], &[], 1.0).is_nan());
     }
 }
