@@ -11,9 +11,9 @@ use crate::config::unit::Technology;
 use crate::config::{ProfileFile, SuiteFile, UnitFile};
 use crate::error::{num, Error, Problem, Result};
 use crate::import::{self, quality, Bases, ImportOptions};
-use crate::model::{build_case, CaseModel};
+use crate::model::{build_case, CaseModel, ROW_HEAD};
 use crate::results::{CaseRun, InputFile, SuiteRun};
-use crate::solver::{integrate, StepGrid};
+use crate::solver::{integrate_recorded, StepGrid};
 use inertia_metrics::compare::{compare, ReferenceComparison};
 use inertia_metrics::detect::{detect_events, DetectOptions};
 use inertia_metrics::numeric::finite;
@@ -90,15 +90,14 @@ pub fn simulate_model(
     let mut p = Vec::with_capacity(n);
     let mut s = Vec::with_capacity(n);
     let mut extra: Vec<Vec<f64>> = names.iter().map(|_| Vec::with_capacity(n)).collect();
-    let mut row = vec![0.0; names.len()];
+    let mut row = vec![0.0; ROW_HEAD + names.len()];
     let mut x = model.initial_state();
-    integrate(model, &mut x, &grid, |m, ti, xi| {
-        let sig = m.signals(ti, xi, &mut row);
+    integrate_recorded(model, &mut x, &grid, &mut row, |_, ti, _, row| {
         t.push(ti);
-        f.push(sig.frequency_hz);
-        p.push(sig.power_mw);
-        s.push(sig.speed_rpm);
-        for (col, v) in extra.iter_mut().zip(&row) {
+        f.push(row[0]);
+        p.push(row[1]);
+        s.push(row[2]);
+        for (col, v) in extra.iter_mut().zip(&row[ROW_HEAD..]) {
             col.push(*v);
         }
     })

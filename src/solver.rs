@@ -4,7 +4,9 @@
 //! the grid is laid segment by segment between breakpoints, each segment split into equal steps
 //! no longer than the nominal step. With breakpoints on multiples of the step (the usual case),
 //! every step is exactly the nominal one. Times are computed from the segment ends, never by
-//! accumulation, so the grid is the same on every run. Nothing allocates inside a step.
+//! accumulation, so the grid is the same on every run. Nothing allocates inside a step, and the
+//! trace is recorded from the first stage of each step ([`integrate_recorded`]): the signals of
+//! a state are computed by the one evaluation that also drives the step from it.
 //!
 //! Integration can fail: a state that becomes non-finite (a gain far too large, a bus that stops
 //! solving) stops the run at the step where it happened, and [`integrate`] returns a
@@ -17,6 +19,13 @@ use std::fmt;
 pub trait Dynamics {
     fn dim(&self) -> usize;
     fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]);
+    /// dx/dt at `(t, x)` and, in `row`, the signals a recorder keeps at the same point, from
+    /// the same evaluation: [`integrate_recorded`] takes the first stage of every step from here,
+    /// so a recorded signal is computed once and never recomputed for the trace. `row` is never
+    /// empty here. The default records nothing.
+    fn derivatives_recorded(&self, t: f64, x: &[f64], dx: &mut [f64], _row: &mut [f64]) {
+        self.derivatives(t, x, dx);
+    }
     fn after_step(&mut self, _t: f64, _x: &mut [f64]) {}
     /// What state `i` is, in words, for a message ("rotor speed ν").
     fn state_name(&self, i: usize) -> String {
@@ -74,24 +83,41 @@ impl Rk4 {
 
     /// Advances `x` from `t` to `t + h`.
     pub fn step<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, h: f64, x: &mut [f64]) {
-        let half = 0.5 * h;
         sys.derivatives(t, x, &mut self.k1);
-        for ((s, &xi), &k) in self.stage.iter_mut().zip(x.iter()).zip(&self.k1) {
-            *s = xi + half * k;
+        self.finish(sys, t, h, x);
+    }
+
+    /// The first stage at `(t, x)`, with the recorded signals of that point in `row` (none when
+    /// `row` is empty).
+    fn first_stage<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, x: &[f64], row: &mut [f64]) {
+        if row.is_empty() {
+            sys.derivatives(t, x, &mut self.k1);
+        } else {
+            sys.derivatives_recorded(t, x, &mut self.k1, row);
         }
+    }
+
+    /// The other three stages and the update, with `k1` already evaluated at `(t, x)`.
+    fn finish<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, h: f64, x: &mut [f64]) {
+        let half = 0.5 * h;
+        axpy(&mut self.stage, x, half, &self.k1);
         sys.derivatives(t + half, &self.stage, &mut self.k2);
-        for ((s, &xi), &k) in self.stage.iter_mut().zip(x.iter()).zip(&self.k2) {
-            *s = xi + half * k;
-        }
+        axpy(&mut self.stage, x, half, &self.k2);
         sys.derivatives(t + half, &self.stage, &mut self.k3);
-        for ((s, &xi), &k) in self.stage.iter_mut().zip(x.iter()).zip(&self.k3) {
-            *s = xi + h * k;
-        }
+        axpy(&mut self.stage, x, h, &self.k3);
         sys.derivatives(t + h, &self.stage, &mut self.k4);
         let sixth = h / 6.0;
-        for (i, xi) in x.iter_mut().enumerate() {
-            *xi += sixth * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
+        for ((((xi, &a), &b), &c), &d) in x.iter_mut().zip(&self.k1).zip(&self.k2).zip(&self.k3).zip(&self.k4) {
+            *xi += sixth * (a + 2.0 * (b + c) + d);
         }
+    }
+}
+
+/// `out = x + a·k`, element by element (slices of one length: no bounds checks, no allocation).
+#[inline]
+fn axpy(out: &mut [f64], x: &[f64], a: f64, k: &[f64]) {
+    for ((s, &xi), &ki) in out.iter_mut().zip(x).zip(k) {
+        *s = xi + a * ki;
     }
 }
 
@@ -155,13 +181,29 @@ pub fn integrate<D: Dynamics + ?Sized>(
     grid: &StepGrid,
     mut observe: impl FnMut(&D, f64, &[f64]),
 ) -> Result<(), Diverged> {
+    integrate_recorded(sys, x, grid, &mut [], |d, t, x, _| observe(d, t, x))
+}
+
+/// [`integrate`] with a recorder: at every grid point `observe(sys, t, x, row)` gets the row
+/// [`Dynamics::derivatives_recorded`] filled at `(t, x)` in the evaluation that is also the first
+/// RK stage of the step from there (one more evaluation at the last point). The signals are
+/// those of the state observed, computed once. `row` is the caller's scratch, of the model's
+/// row length (empty: nothing recorded, plain [`integrate`]).
+pub fn integrate_recorded<D: Dynamics + ?Sized>(
+    sys: &mut D,
+    x: &mut [f64],
+    grid: &StepGrid,
+    row: &mut [f64],
+    mut observe: impl FnMut(&D, f64, &[f64], &[f64]),
+) -> Result<(), Diverged> {
     let mut rk = Rk4::new(sys.dim());
     let mut good = x.to_vec();
     let ts = grid.times();
-    observe(sys, ts[0], x);
     for w in ts.windows(2) {
+        rk.first_stage(sys, w[0], x, row);
+        observe(sys, w[0], x, row);
         good.copy_from_slice(x);
-        rk.step(sys, w[0], w[1] - w[0], x);
+        rk.finish(sys, w[0], w[1] - w[0], x);
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             x.copy_from_slice(&good);
             return Err(Diverged {
@@ -172,8 +214,12 @@ pub fn integrate<D: Dynamics + ?Sized>(
             });
         }
         sys.after_step(w[1], x);
-        observe(sys, w[1], x);
     }
+    let last = ts[ts.len() - 1];
+    if !row.is_empty() {
+        rk.first_stage(sys, last, x, row);
+    }
+    observe(sys, last, x, row);
     Ok(())
 }
 

@@ -40,14 +40,40 @@ pub struct Signals {
     pub speed_rpm: f64,
 }
 
-/// A unit on a grid, ready to integrate.
+/// Number of standard signals at the head of a recorded row: frequency (Hz), power (MW) and
+/// speed (rpm), then the internal signals in `channel_names` order.
+pub const ROW_HEAD: usize = 3;
+
+/// Writes the standard signals into the head of a recorded row.
+#[inline]
+fn put_head(row: &mut [f64], s: Signals) {
+    row[0] = s.frequency_hz;
+    row[1] = s.power_mw;
+    row[2] = s.speed_rpm;
+}
+
+/// A unit on a grid, ready to integrate. Its [`Dynamics::derivatives_recorded`] fills the row
+/// of the trace (the [`ROW_HEAD`] standard signals, then the channels) from the same evaluation
+/// as the derivatives, so every signal is computed once per evaluation.
 pub trait CaseModel: Dynamics {
     /// The steady state at t = 0.
     fn initial_state(&self) -> Vec<f64>;
     /// Names of the model's internal signals, each carrying its unit.
     fn channel_names(&self) -> Vec<&'static str>;
-    /// Standard signals and the internal ones (in `channel_names` order) at a state.
-    fn signals(&self, t: f64, x: &[f64], extra: &mut [f64]) -> Signals;
+    /// Length of the recorded row: the standard signals and one per channel.
+    fn row_len(&self) -> usize {
+        ROW_HEAD + self.channel_names().len()
+    }
+    /// Standard signals and the internal ones (in `channel_names` order) at a state, from
+    /// [`Dynamics::derivatives_recorded`] (allocates: for tests and single points, not the
+    /// integration loop).
+    fn signals(&self, t: f64, x: &[f64], extra: &mut [f64]) -> Signals {
+        let mut dx = vec![0.0; self.dim()];
+        let mut row = vec![0.0; ROW_HEAD + extra.len()];
+        self.derivatives_recorded(t, x, &mut dx, &mut row);
+        extra.copy_from_slice(&row[ROW_HEAD..]);
+        Signals { frequency_hz: row[0], power_mw: row[1], speed_rpm: row[2] }
+    }
     /// Analytic natural frequency of the electromechanical mode, Hz, where the model has one.
     fn natural_frequency_hz(&self) -> Option<f64> {
         None
@@ -77,6 +103,22 @@ pub trait BusUnit {
     fn dim(&self) -> usize;
     fn initial_state(&self) -> Vec<f64>;
     fn derivatives(&self, t: f64, x: &[f64], nu_g: f64, dx: &mut [f64]);
+    /// [`BusUnit::derivatives`] and [`BusUnit::record`] at the same point from one evaluation,
+    /// returning [`BusUnit::electrical_power_pu`] there. A unit whose derivatives compute what it
+    /// records overrides it to compute each signal once.
+    fn derivatives_recorded(
+        &self,
+        t: f64,
+        x: &[f64],
+        nu_g: f64,
+        dx: &mut [f64],
+        bases: Bases,
+        extra: &mut [f64],
+    ) -> f64 {
+        self.derivatives(t, x, nu_g, dx);
+        self.record(t, x, nu_g, bases, extra);
+        self.electrical_power_pu(t, x, nu_g)
+    }
     /// Clamps and discrete transitions after a completed step.
     fn after_step(&mut self, _t: f64, _x: &mut [f64], _nu_g: f64) {}
     /// Electrical power delivered to the grid at time t, per unit of the unit's power base (a
@@ -123,6 +165,17 @@ impl<U: BusUnit> Dynamics for InfiniteBus<U> {
         self.unit.derivatives(t, x, self.grid.nu_g(t), dx);
     }
 
+    fn derivatives_recorded(&self, t: f64, x: &[f64], dx: &mut [f64], row: &mut [f64]) {
+        let nu_g = self.grid.nu_g(t);
+        let p_pu = self.unit.derivatives_recorded(t, x, nu_g, dx, self.bases, &mut row[ROW_HEAD..]);
+        let head = Signals {
+            frequency_hz: nu_g * self.grid.nominal_hz(),
+            power_mw: p_pu * self.bases.power_mw,
+            speed_rpm: self.unit.speed_pu(x) * self.bases.speed_rpm,
+        };
+        put_head(row, head);
+    }
+
     fn after_step(&mut self, t: f64, x: &mut [f64]) {
         let nu_g = self.grid.nu_g(t);
         self.unit.after_step(t, x, nu_g);
@@ -140,16 +193,6 @@ impl<U: BusUnit> CaseModel for InfiniteBus<U> {
 
     fn channel_names(&self) -> Vec<&'static str> {
         self.unit.channel_names()
-    }
-
-    fn signals(&self, t: f64, x: &[f64], extra: &mut [f64]) -> Signals {
-        let nu_g = self.grid.nu_g(t);
-        self.unit.record(t, x, nu_g, self.bases, extra);
-        Signals {
-            frequency_hz: nu_g * self.grid.nominal_hz(),
-            power_mw: self.unit.electrical_power_pu(t, x, nu_g) * self.bases.power_mw,
-            speed_rpm: self.unit.speed_pu(x) * self.bases.speed_rpm,
-        }
     }
 
     fn natural_frequency_hz(&self) -> Option<f64> {

@@ -225,6 +225,35 @@ impl super::BusUnit for SyncMachine {
         SyncMachine::derivatives(self, x, nu_g, dx);
     }
 
+    /// One sine per evaluation: the electrical power of the swing equation is the one recorded.
+    fn derivatives_recorded(
+        &self,
+        _t: f64,
+        x: &[f64],
+        nu_g: f64,
+        dx: &mut [f64],
+        bases: super::Bases,
+        extra: &mut [f64],
+    ) -> f64 {
+        let p_m = self.mechanical_power(x);
+        let p_damp = self.damping_power(x, nu_g);
+        let p_e = self.synchronous_power(x) + p_damp;
+        dx[DELTA] = self.p.omega0 * (x[NU] - nu_g);
+        dx[NU] = rotor::acceleration(self.p.tau_m_s, x[NU], p_m, p_e);
+        if self.p.model == MachineModel::OneAxis {
+            dx[EQ] = (self.excitation - x[EQ] - (self.p.x_d - self.p.x_transient) * self.i_d(x)) / self.p.t_d0_s;
+        }
+        let pb = bases.power_mw;
+        extra[0] = x[DELTA].to_degrees();
+        extra[1] = p_m * pb;
+        extra[2] = p_damp * pb;
+        extra[3] = rotor::kinetic_energy_pu_s(self.p.tau_m_s, x[NU]) * pb;
+        if self.p.model == MachineModel::OneAxis {
+            extra[4] = x[EQ];
+        }
+        p_e
+    }
+
     fn electrical_power_pu(&self, _t: f64, x: &[f64], nu_g: f64) -> f64 {
         self.electrical_power(x, nu_g)
     }

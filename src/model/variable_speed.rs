@@ -285,6 +285,21 @@ impl VariableSpeedStation {
     /// dx/dt at time t for grid speed ν_g.
     #[inline]
     pub fn derivatives(&self, t: f64, x: &[f64], nu_g: f64, dx: &mut [f64]) {
+        let mut us = [UnitSignals::default(); MAX_UNITS];
+        self.derivatives_with_signals(t, x, nu_g, dx, &mut us);
+    }
+
+    /// dx/dt at time t for grid speed ν_g, and every unit's signals at the same point (what
+    /// the trace records, computed once).
+    #[inline]
+    fn derivatives_with_signals(
+        &self,
+        t: f64,
+        x: &[f64],
+        nu_g: f64,
+        dx: &mut [f64],
+        us: &mut [UnitSignals; MAX_UNITS],
+    ) {
         let u = self.measured(x, nu_g);
         dx[U_MEAS] = if self.tau_f_s > 0.0 { (nu_g - 1.0 - x[U_MEAS]) / self.tau_f_s } else { 0.0 };
         let mut heads = [0.0; MAX_UNITS];
@@ -292,6 +307,7 @@ impl VariableSpeedStation {
             let m = &self.units[k];
             let b = self.base(k);
             let s = self.unit_signals(k, t, x, u);
+            us[k] = s;
             *head = s.head;
             dx[b + PE] = m.converter.rate(s.p_cmd, s.p_e);
             dx[b + NU] = rotor::acceleration(m.tau_m_s, s.nu, s.p_m, s.p_e);
@@ -357,9 +373,21 @@ impl VariableSpeedStation {
         rated_rpm: f64,
         extra: &mut [f64],
     ) -> (f64, f64) {
-        let pb = rated_mw;
         let mut us = [UnitSignals::default(); MAX_UNITS];
         self.signals(t, x, nu_g, &mut us);
+        self.trace_from(x, &us, rated_mw, rated_rpm, extra)
+    }
+
+    /// [`Self::trace_signals`] from the units' signals at the state `x`.
+    fn trace_from(
+        &self,
+        x: &[f64],
+        us: &[UnitSignals; MAX_UNITS],
+        rated_mw: f64,
+        rated_rpm: f64,
+        extra: &mut [f64],
+    ) -> (f64, f64) {
+        let pb = rated_mw;
         let n = self.n;
         let us = &us[..n];
         let w = &x[WATERWAY..];
@@ -574,6 +602,21 @@ impl super::BusUnit for VariableSpeedStation {
 
     fn derivatives(&self, t: f64, x: &[f64], nu_g: f64, dx: &mut [f64]) {
         VariableSpeedStation::derivatives(self, t, x, nu_g, dx);
+    }
+
+    fn derivatives_recorded(
+        &self,
+        t: f64,
+        x: &[f64],
+        nu_g: f64,
+        dx: &mut [f64],
+        bases: super::Bases,
+        extra: &mut [f64],
+    ) -> f64 {
+        let mut us = [UnitSignals::default(); MAX_UNITS];
+        self.derivatives_with_signals(t, x, nu_g, dx, &mut us);
+        self.trace_from(x, &us, bases.power_mw, bases.speed_rpm, extra);
+        self.electrical_power(x)
     }
 
     fn after_step(&mut self, t: f64, x: &mut [f64], nu_g: f64) {

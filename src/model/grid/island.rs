@@ -12,7 +12,7 @@
 //! (the step time is a breakpoint of the grid), never inside an RK stage.
 
 use super::super::synchronous::{SyncMachine, DELTA, NU};
-use super::super::{rotor, Bases, BusUnit, CaseModel, Signals};
+use super::super::{put_head, rotor, Bases, BusUnit, CaseModel, Signals, ROW_HEAD};
 use crate::config::profile::IslandGrid;
 use crate::solver::Dynamics;
 use inertia_metrics::channels as ch;
@@ -138,6 +138,31 @@ impl<U: BusUnit> Dynamics for AggregatedIsland<U> {
         dx[n + 2] = d2;
     }
 
+    fn derivatives_recorded(&self, t: f64, x: &[f64], dx: &mut [f64], row: &mut [f64]) {
+        let n = self.n;
+        let (nu_g, x1, x2) = (x[n], x[n + 1], x[n + 2]);
+        let extra = &mut row[ROW_HEAD..];
+        let m = extra.len() - 3;
+        let p_unit = self.unit.derivatives_recorded(t, &x[..n], nu_g, &mut dx[..n], self.bases, &mut extra[..m]);
+        let p_m = self.p.mech_power(nu_g, x1, x2);
+        let load = self.p.load(self.p_l0, self.load_on, nu_g);
+        let grid_power = load - p_unit / self.p.s_ratio;
+        dx[n] = rotor::acceleration(self.p.tau_g_s, nu_g, p_m, grid_power);
+        let (d1, d2) = self.p.governor(nu_g, x1, x2);
+        dx[n + 1] = d1;
+        dx[n + 2] = d2;
+        let sg = self.p.s_ratio * self.bases.power_mw;
+        extra[m] = load * sg;
+        extra[m + 1] = p_m * sg;
+        extra[m + 2] = grid_power * sg;
+        let head = Signals {
+            frequency_hz: nu_g * self.p.nominal_hz,
+            power_mw: p_unit * self.bases.power_mw,
+            speed_rpm: self.unit.speed_pu(&x[..n]) * self.bases.speed_rpm,
+        };
+        put_head(row, head);
+    }
+
     fn after_step(&mut self, t: f64, x: &mut [f64]) {
         let nu_g = x[self.n];
         self.unit.after_step(t, &mut x[..self.n], nu_g);
@@ -164,22 +189,6 @@ impl<U: BusUnit> CaseModel for AggregatedIsland<U> {
 
     fn channel_names(&self) -> Vec<&'static str> {
         self.names.clone()
-    }
-
-    fn signals(&self, t: f64, x: &[f64], extra: &mut [f64]) -> Signals {
-        let n = self.n;
-        let nu_g = x[n];
-        let m = extra.len() - 3;
-        self.unit.record(t, &x[..n], nu_g, self.bases, &mut extra[..m]);
-        let sg = self.p.s_ratio * self.bases.power_mw;
-        extra[m] = self.p.load(self.p_l0, self.load_on, nu_g) * sg;
-        extra[m + 1] = self.p.mech_power(nu_g, x[n + 1], x[n + 2]) * sg;
-        extra[m + 2] = self.grid_power(t, x, nu_g) * sg;
-        Signals {
-            frequency_hz: nu_g * self.p.nominal_hz,
-            power_mw: self.unit.electrical_power_pu(t, &x[..n], nu_g) * self.bases.power_mw,
-            speed_rpm: self.unit.speed_pu(&x[..n]) * self.bases.speed_rpm,
-        }
     }
 
     fn has_speed(&self) -> bool {
@@ -337,22 +346,31 @@ impl Dynamics for NetworkIsland {
     }
 
     fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        self.rates(x, &self.bus(x), dx);
+    }
+
+    /// The derivatives and the trace row from one bus solution.
+    fn derivatives_recorded(&self, _t: f64, x: &[f64], dx: &mut [f64], row: &mut [f64]) {
         let bus = self.bus(x);
-        let (nu, nu_g) = (x[1], x[3]);
-        let w0 = self.p.omega0;
-        dx[0] = w0 * (nu - 1.0);
-        dx[1] = rotor::acceleration(
-            self.sm.params().tau_m_s,
-            nu,
-            self.sm.mechanical_power(&[x[0], nu]),
-            bus.p_sm + bus.p_damp,
-        );
-        dx[2] = w0 * (nu_g - 1.0);
-        let p_mg = self.p.mech_power(nu_g, x[4], x[5]) * self.p.s_ratio;
-        dx[3] = rotor::acceleration(self.p.tau_g_s * self.p.s_ratio, nu_g, p_mg, bus.p_g);
-        let (d1, d2) = self.p.governor(nu_g, x[4], x[5]);
-        dx[4] = d1;
-        dx[5] = d2;
+        self.rates(x, &bus, dx);
+        let pb = self.bases.power_mw;
+        let nu_g = x[3];
+        let extra = &mut row[ROW_HEAD..];
+        extra[0] = (x[DELTA] - bus.v.arg()).to_degrees();
+        extra[1] = self.sm.mechanical_power(&[x[0], x[1]]) * pb;
+        extra[2] = bus.p_damp * pb;
+        extra[3] = rotor::kinetic_energy_pu_s(self.sm.params().tau_m_s, x[NU]) * pb;
+        extra[4] = nu_g * self.p.nominal_hz;
+        extra[5] = bus.v.norm();
+        extra[6] = self.p.load(self.p_l0 / self.p.s_ratio, self.load_on, nu_g) * self.p.s_ratio * pb;
+        extra[7] = self.p.mech_power(nu_g, x[4], x[5]) * self.p.s_ratio * pb;
+        extra[8] = bus.p_g * pb;
+        let head = Signals {
+            frequency_hz: self.coi_speed(x) * self.p.nominal_hz,
+            power_mw: (bus.p_sm + bus.p_damp) * pb,
+            speed_rpm: x[NU] * self.bases.speed_rpm,
+        };
+        put_head(row, head);
     }
 
     fn after_step(&mut self, t: f64, _x: &mut [f64]) {
@@ -380,6 +398,28 @@ impl Dynamics for NetworkIsland {
     }
 }
 
+impl NetworkIsland {
+    /// dx/dt for a state and its bus solution.
+    #[inline]
+    fn rates(&self, x: &[f64], bus: &Bus, dx: &mut [f64]) {
+        let (nu, nu_g) = (x[1], x[3]);
+        let w0 = self.p.omega0;
+        dx[0] = w0 * (nu - 1.0);
+        dx[1] = rotor::acceleration(
+            self.sm.params().tau_m_s,
+            nu,
+            self.sm.mechanical_power(&[x[0], nu]),
+            bus.p_sm + bus.p_damp,
+        );
+        dx[2] = w0 * (nu_g - 1.0);
+        let p_mg = self.p.mech_power(nu_g, x[4], x[5]) * self.p.s_ratio;
+        dx[3] = rotor::acceleration(self.p.tau_g_s * self.p.s_ratio, nu_g, p_mg, bus.p_g);
+        let (d1, d2) = self.p.governor(nu_g, x[4], x[5]);
+        dx[4] = d1;
+        dx[5] = d2;
+    }
+}
+
 impl CaseModel for NetworkIsland {
     fn initial_state(&self) -> Vec<f64> {
         vec![self.delta0, 1.0, self.delta_g0, 1.0, self.p.p_g0, self.p.p_g0]
@@ -397,26 +437,6 @@ impl CaseModel for NetworkIsland {
             ch::GRID_MECH_POWER_MW,
             ch::GRID_POWER_MW,
         ]
-    }
-
-    fn signals(&self, _t: f64, x: &[f64], extra: &mut [f64]) -> Signals {
-        let bus = self.bus(x);
-        let pb = self.bases.power_mw;
-        let nu_g = x[3];
-        extra[0] = (x[DELTA] - bus.v.arg()).to_degrees();
-        extra[1] = self.sm.mechanical_power(&[x[0], x[1]]) * pb;
-        extra[2] = bus.p_damp * pb;
-        extra[3] = rotor::kinetic_energy_pu_s(self.sm.params().tau_m_s, x[NU]) * pb;
-        extra[4] = nu_g * self.p.nominal_hz;
-        extra[5] = bus.v.norm();
-        extra[6] = self.p.load(self.p_l0 / self.p.s_ratio, self.load_on, nu_g) * self.p.s_ratio * pb;
-        extra[7] = self.p.mech_power(nu_g, x[4], x[5]) * self.p.s_ratio * pb;
-        extra[8] = bus.p_g * pb;
-        Signals {
-            frequency_hz: self.coi_speed(x) * self.p.nominal_hz,
-            power_mw: (bus.p_sm + bus.p_damp) * pb,
-            speed_rpm: x[NU] * self.bases.speed_rpm,
-        }
     }
 
     fn natural_frequency_hz(&self) -> Option<f64> {
