@@ -81,24 +81,7 @@ pub fn execute(cmd: Command, progress: &dyn Progress) -> Result<Outcome> {
             };
             Ok(Outcome::text(text, Status::Pass))
         }
-        Command::Simulate { unit, profile, out, step } => {
-            SolverSection::check_step(step).map_err(|reason| Error::Usage(format!("--step: {reason}")))?;
-            // `-` is standard output; a file target is checked before the work, not after it.
-            let out = out.filter(|p| p.as_path() != Path::new("-"));
-            if let Some(path) = &out {
-                report::write::check_file_target(path)?;
-            }
-            let (_, _, trace) = runner::simulate_files(&unit, &profile, step)?;
-            let bytes = report::csv::to_bytes(&trace, 1);
-            match out {
-                Some(path) => {
-                    report::write_file(&path, &bytes)?;
-                    let text = format!("wrote {} ({} samples)\n", path.display(), trace.len());
-                    Ok(Outcome::text(text, Status::Pass))
-                }
-                None => Ok(Outcome { stdout: bytes, status: Status::Pass }),
-            }
-        }
+        Command::Simulate { unit, profile, out, step, interval } => simulate(&unit, &profile, out, step, interval),
         Command::Run { suite, out, format } => {
             if let Some(out) = &out {
                 report::write::check_report_target(out, report::SCORES_FILE)?;
@@ -154,6 +137,30 @@ pub fn execute(cmd: Command, progress: &dyn Progress) -> Result<Outcome> {
             let dir = sweep::write(&out, &merged)?;
             Ok(Outcome::text(sweep::output::summary(&merged, &dir), Status::Pass))
         }
+    }
+}
+/// `simulate`: one case, its trace as CSV (every `interval` s, or every step) to a file or stdout.
+fn simulate(unit: &Path, profile: &Path, out: Option<PathBuf>, step: f64, interval: Option<f64>) -> Result<Outcome> {
+    SolverSection::check_step(step).map_err(|reason| Error::Usage(format!("--step: {reason}")))?;
+    if let Some(i) = interval {
+        crate::config::suite::check_trace_interval(i, step)
+            .map_err(|reason| Error::Usage(format!("--interval: {reason}")))?;
+    }
+    // `-` is standard output; a file target is checked before the work, not after it.
+    let out = out.filter(|p| p.as_path() != Path::new("-"));
+    if let Some(path) = &out {
+        report::write::check_file_target(path)?;
+    }
+    let (_, _, trace) = runner::simulate_files(unit, profile, step)?;
+    let trace = runner::thin_trace(trace, runner::stride(interval, step));
+    let bytes = report::csv::to_bytes(&trace, 1);
+    match out {
+        Some(path) => {
+            report::write_file(&path, &bytes)?;
+            let text = format!("wrote {} ({} samples)\n", path.display(), trace.len());
+            Ok(Outcome::text(text, Status::Pass))
+        }
+        None => Ok(Outcome { stdout: bytes, status: Status::Pass }),
     }
 }
 

@@ -94,6 +94,10 @@ Exit codes: 0 written, 2 bad input (the file and key are named).")]
         /// Integration step, s, in (0, 0.01].
         #[arg(long, value_name = "S", default_value_t = 1e-3, allow_negative_numbers = true)]
         step: f64,
+        /// Write a row every S seconds (a whole number of steps, like a suite's [report]
+        /// trace_interval_s; the last sample is always written) [default: every step].
+        #[arg(long, value_name = "S", allow_negative_numbers = true)]
+        interval: Option<f64>,
     },
     /// Simulate and score every case of a suite; write the report folder (scores.json, traces,
     /// plots, HTML scorecards).

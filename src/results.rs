@@ -10,6 +10,9 @@ use std::path::PathBuf;
 /// they came from.
 pub struct CaseRun {
     pub score: CaseScore,
+    /// What the reports draw: for a suite run, the samples at the suite's `trace_interval_s`
+    /// (the runner thins the trace once the case is scored; the metrics saw every sample); for a
+    /// measured trace, every sample.
     pub trace: Trace,
     pub declaration: UnitDeclaration,
     pub unit_name: String,
@@ -42,7 +45,8 @@ pub struct SuiteRun {
     pub suite_path: Option<PathBuf>,
     /// Integration step, for simulated runs.
     pub step_s: Option<f64>,
-    /// Interval of the rows of trace.csv (`None`: every sample). Metrics use the full trace.
+    /// Interval of the rows kept in each case's trace and written to trace.csv (`None`: every
+    /// sample). Metrics use the full trace.
     pub trace_interval_s: Option<f64>,
     pub thresholds: Thresholds,
     pub scorecard: Scorecard,

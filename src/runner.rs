@@ -250,79 +250,198 @@ pub fn annotate_load_steps(score: &mut CaseScore, profile: &ProfileFile) {
 
 /// Every case on a load step that is not a synchronous machine, set against each synchronous
 /// machine of the same rating on the same profile (the paper's islanded experiment: the ratio of
-/// mean ΔP in MW means something only between equal ratings), in suite order.
-fn reference_comparisons(cases: &[CaseRun]) -> Vec<ReferenceComparison> {
-    let on_load_step = |c: &&CaseRun| c.score.windows.first().is_some_and(|w| w.kind == WindowKind::LoadStep);
+/// mean ΔP in MW means something only between equal ratings), in suite order. `full[i]` is the
+/// full-resolution trace of `cases[i]` where it is on a load step (the comparison is of the
+/// frequencies sample by sample, at the resolution that was scored).
+fn reference_comparisons(cases: &[CaseRun], full: &[Option<Trace>]) -> Vec<ReferenceComparison> {
+    let on_load_step = |c: &CaseRun| c.score.windows.first().is_some_and(|w| w.kind == WindowKind::LoadStep);
+    let at = |i: usize| full[i].as_ref().unwrap_or(&cases[i].trace);
     let mut out = Vec::new();
-    for r in cases.iter().filter(on_load_step).filter(|c| c.declaration.fixed_speed) {
-        for c in cases.iter().filter(on_load_step).filter(|c| !c.declaration.fixed_speed) {
+    for (ri, r) in cases.iter().enumerate().filter(|(_, c)| on_load_step(c) && c.declaration.fixed_speed) {
+        for (ci, c) in cases.iter().enumerate().filter(|(_, c)| on_load_step(c) && !c.declaration.fixed_speed) {
             if c.score.profile == r.score.profile && c.declaration.rated_power_mw == r.declaration.rated_power_mw {
-                out.push(compare((&r.score, &r.trace), (&c.score, &c.trace)));
+                out.push(compare((&r.score, at(ri)), (&c.score, at(ci))));
             }
         }
     }
     out
 }
 
-/// Loads, simulates and scores every case of a suite. Fails (exit 2) on the first bad file;
-/// verdicts that fail are results, not errors.
+/// Every `stride`-th sample of a trace, and the last: the rows trace.csv writes and the plots
+/// draw (stride 1: the trace itself).
+pub fn thin_trace(trace: Trace, stride: usize) -> Trace {
+    if stride <= 1 || trace.len() <= 2 {
+        return trace;
+    }
+    let last = trace.len() - 1;
+    let pick = |col: &[f64]| -> Vec<f64> {
+        col.iter().enumerate().filter(|&(i, _)| i % stride == 0 || i == last).map(|(_, v)| *v).collect()
+    };
+    let thin = Trace::new(pick(trace.time_s()), pick(trace.frequency_hz()), pick(trace.power_mw()))
+        .and_then(|t| match trace.speed_rpm() {
+            Some(s) => t.with_speed(pick(s)),
+            None => Ok(t),
+        })
+        .and_then(|t| trace.channels().iter().try_fold(t, |t, c| t.with_channel(&c.name, pick(&c.values))));
+    // The rows of a valid trace make a valid trace: times still increase, values stay finite.
+    thin.unwrap_or(trace)
+}
+
+/// The stride of `interval_s` on a trace sampled every `step_s` (1: every sample).
+pub fn stride(interval_s: Option<f64>, step_s: f64) -> usize {
+    match interval_s {
+        Some(i) if step_s > 0.0 => ((i / step_s).round() as usize).max(1),
+        _ => 1,
+    }
+}
+
+/// A unit of a suite with its declaration and the profiles it runs, loaded.
+struct Loaded {
+    path: PathBuf,
+    unit: UnitFile,
+    decl: UnitDeclaration,
+    profiles: Vec<(PathBuf, ProfileFile)>,
+}
+
+/// One case of a suite, its files loaded: what a worker needs to run it.
+struct PendingCase<'a> {
+    id: String,
+    unit: &'a UnitFile,
+    decl: &'a UnitDeclaration,
+    unit_path: &'a Path,
+    profile: ProfileFile,
+    profile_path: PathBuf,
+}
+
+/// A case run and scored, its trace thinned to what the reports draw, and the full trace kept
+/// only where a comparison needs it (a load step).
+struct Finished {
+    run: CaseRun,
+    full: Option<Trace>,
+}
+
+/// Assembles, simulates and scores one case, then keeps only what the reports draw.
+fn run_case(c: &PendingCase<'_>, suite: &SuiteFile, suite_path: &Path) -> Result<Finished> {
+    let step_s = suite.solver.step_s;
+    let mut model =
+        build_case(c.unit, &c.profile, step_s).map_err(|p| case_error(c.unit_path, &c.profile_path, suite_path, p))?;
+    let work = work_problems(model.as_ref(), &c.profile, step_s);
+    if !work.is_empty() {
+        return Err(case_error(c.unit_path, &c.profile_path, suite_path, work));
+    }
+    let trace = simulate_model(model.as_mut(), &c.profile, step_s).map_err(|f| simulation_error(&c.id, &f))?;
+    let mut score =
+        score_profile(&c.id, &trace, c.decl, &c.profile, &suite.thresholds).map_err(|e| Error::Scoring {
+            context: format!("case `{}` (profile `{}`)", c.id, c.profile_path.display()),
+            message: e.to_string(),
+        })?;
+    score.notes = c.unit.defaults_used();
+    let on_load_step = score.windows.first().is_some_and(|w| w.kind == WindowKind::LoadStep);
+    let full = on_load_step
+        .then(|| Trace::new(trace.time_s().to_vec(), trace.frequency_hz().to_vec(), trace.power_mw().to_vec()).ok())
+        .flatten();
+    let trace = thin_trace(trace, stride(suite.report.trace_interval_s, step_s));
+    Ok(Finished {
+        run: CaseRun {
+            score,
+            trace,
+            declaration: c.decl.clone(),
+            unit_name: c.unit.name.clone(),
+            unit_path: c.unit_path.to_owned(),
+            profile_path: Some(c.profile_path.clone()),
+            profile_source: c.profile.source.clone(),
+            trace_path: None,
+            natural_frequency_hz: model.natural_frequency_hz(),
+        },
+        full,
+    })
+}
+
+/// Loads, simulates and scores every case of a suite, the cases in parallel on the current rayon
+/// pool (every core by default), each scored as it finishes and kept at the resolution the
+/// reports draw (`[report] trace_interval_s`; the metrics saw every sample). The result is the
+/// same, byte for byte, on any number of threads: each case is independent and the cases are
+/// collected in suite order. Fails (exit 2) on the first bad file or case in suite order, as a
+/// run one case after another would; verdicts that fail are results, not errors.
 pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
+    use rayon::prelude::*;
     let (suite, sha) = load_hashed::<SuiteFile>(suite_path)?;
     let mut inputs: Vec<InputFile> = Vec::new();
     SuiteRun::add_input(&mut inputs, "suite", suite_path, &sha);
     let dir = suite_path.parent().unwrap_or(Path::new("."));
-    let mut cases: Vec<CaseRun> = Vec::new();
-    for spec in &suite.case {
+    // The files first, in suite order, up to the first that does not load: the cases before it
+    // still run, since a case's own error comes before a later file's.
+    let mut units: Vec<Loaded> = Vec::new();
+    let mut load_error = None;
+    let mut ids: Vec<String> = Vec::new();
+    'load: for spec in &suite.case {
         let unit_path = dir.join(&spec.unit);
-        let (unit, sha) = load_hashed::<UnitFile>(&unit_path)?;
+        let (unit, sha) = match load_hashed::<UnitFile>(&unit_path) {
+            Ok(u) => u,
+            Err(e) => {
+                load_error = Some(e);
+                break;
+            }
+        };
         SuiteRun::add_input(&mut inputs, "unit", &unit_path, &sha);
         let decl = declaration(&unit, spec.required_tau_s);
+        units.push(Loaded { path: unit_path, unit, decl, profiles: Vec::new() });
+        let last = units.last_mut().expect("just pushed");
         for rel in &spec.profiles {
             let profile_path = dir.join(rel);
-            let (profile, sha) = load_hashed::<ProfileFile>(&profile_path)?;
+            let (profile, sha) = match load_hashed::<ProfileFile>(&profile_path) {
+                Ok(p) => p,
+                Err(e) => {
+                    load_error = Some(e);
+                    break 'load;
+                }
+            };
             SuiteRun::add_input(&mut inputs, "profile", &profile_path, &sha);
-            let id = format!("{}/{}", unit.id, profile.id);
-            if cases.iter().any(|c| c.score.id == id) {
-                return Err(Error::Invalid {
+            let id = format!("{}/{}", last.unit.id, profile.id);
+            if ids.contains(&id) {
+                load_error = Some(Error::Invalid {
                     path: suite_path.to_owned(),
                     kind: "suite",
                     problems: vec![Problem::new("case", format!("case `{id}` appears twice"))],
                 });
+                break 'load;
             }
-            let mut model = build_case(&unit, &profile, suite.solver.step_s)
-                .map_err(|p| case_error(&unit_path, &profile_path, suite_path, p))?;
-            let work = work_problems(model.as_ref(), &profile, suite.solver.step_s);
-            if !work.is_empty() {
-                return Err(case_error(&unit_path, &profile_path, suite_path, work));
-            }
-            let trace =
-                simulate_model(model.as_mut(), &profile, suite.solver.step_s).map_err(|f| simulation_error(&id, &f))?;
-            let mut score =
-                score_profile(&id, &trace, &decl, &profile, &suite.thresholds).map_err(|e| Error::Scoring {
-                    context: format!("case `{id}` (profile `{}`)", profile_path.display()),
-                    message: e.to_string(),
-                })?;
-            score.notes = unit.defaults_used();
-            cases.push(CaseRun {
-                score,
-                trace,
-                declaration: decl.clone(),
-                unit_name: unit.name.clone(),
-                unit_path: unit_path.clone(),
-                profile_path: Some(profile_path),
-                profile_source: profile.source.clone(),
-                trace_path: None,
-                natural_frequency_hz: model.natural_frequency_hz(),
+            ids.push(id);
+            last.profiles.push((profile_path, profile));
+        }
+    }
+    let mut pending = Vec::new();
+    for u in &units {
+        for (profile_path, profile) in &u.profiles {
+            pending.push(PendingCase {
+                id: format!("{}/{}", u.unit.id, profile.id),
+                unit: &u.unit,
+                decl: &u.decl,
+                unit_path: &u.path,
+                profile: profile.clone(),
+                profile_path: profile_path.clone(),
             });
         }
+    }
+    let done: Vec<Result<Finished>> = pending.par_iter().map(|c| run_case(c, &suite, suite_path)).collect();
+    let mut cases: Vec<CaseRun> = Vec::with_capacity(done.len());
+    let mut full: Vec<Option<Trace>> = Vec::with_capacity(done.len());
+    for d in done {
+        let d = d?;
+        cases.push(d.run);
+        full.push(d.full);
+    }
+    if let Some(e) = load_error {
+        return Err(e);
     }
     let scorecard = Scorecard {
         tool: tool_info(),
         suite: suite.id.clone(),
         pass: cases.iter().all(|c| c.score.pass),
         cases: cases.iter().map(|c| c.score.clone()).collect(),
-        comparisons: reference_comparisons(&cases),
+        comparisons: reference_comparisons(&cases, &full),
     };
+    drop(full);
     Ok(SuiteRun {
         id: suite.id,
         title: suite.title,

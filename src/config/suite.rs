@@ -61,6 +61,27 @@ impl SolverSection {
     }
 }
 
+/// Why a trace interval `interval_s` (within its bounds) does not fit the step `step_s`: shorter
+/// than it, or not a whole number of steps. `None` when it fits.
+fn interval_off_the_steps(interval_s: f64, step_s: f64) -> Option<String> {
+    if interval_s < step_s {
+        Some(format!("must be at least the step {} s, got {}", num(step_s), num(interval_s)))
+    } else if ((interval_s / step_s).round() * step_s - interval_s).abs() > 1e-9 * interval_s {
+        Some(format!("{} s is not a whole number of {} s steps", num(interval_s), num(step_s)))
+    } else {
+        None
+    }
+}
+
+/// The rule of `[report] trace_interval_s` for an interval given elsewhere (`simulate
+/// --interval`) with a valid step: within its bounds and a whole number of steps.
+pub fn check_trace_interval(interval_s: f64, step_s: f64) -> std::result::Result<(), String> {
+    if !b::TRACE_INTERVAL.holds(interval_s) {
+        return Err(b::TRACE_INTERVAL.reason(interval_s));
+    }
+    interval_off_the_steps(interval_s, step_s).map_or(Ok(()), Err)
+}
+
 /// Why a τ the unit must show (`required_tau_s`, `score --required-tau`) cannot be used:
 /// `None` when it is in the range of [`b::REQUIRED_TAU`]. (A unit may declare τ = 0, K_d = 0:
 /// a suite requiring 0 would leave a fixed-speed case without any verdict.)
@@ -100,16 +121,8 @@ impl SuiteFile {
         let h_ok = c.bounded(&b::STEP, h);
         if let Some(i) = self.report.trace_interval_s {
             if c.bounded(&b::TRACE_INTERVAL, i) && h_ok {
-                if i < h {
-                    c.push(
-                        "report.trace_interval_s",
-                        format!("must be at least the step {} s, got {}", num(h), num(i)),
-                    );
-                } else if ((i / h).round() * h - i).abs() > 1e-9 * i {
-                    c.push(
-                        "report.trace_interval_s",
-                        format!("{} s is not a whole number of {} s steps", num(i), num(h)),
-                    );
+                if let Some(reason) = interval_off_the_steps(i, h) {
+                    c.push("report.trace_interval_s", reason);
                 }
             }
         }

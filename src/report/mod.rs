@@ -70,8 +70,8 @@ pub fn write_run(run: &SuiteRun, out: &Path, formats: Formats) -> Result<PathBuf
         }
         let dir = staged.subdir(Path::new(&case.score.id))?;
         if formats.csv {
-            let stride = csv::stride(run.trace_interval_s, run.step_s);
-            write_atomic(&dir.join(TRACE_FILE), &csv::to_bytes(&case.trace, stride))?;
+            // The runner keeps a case's trace at `trace_interval_s` already: every row is written.
+            write_atomic(&dir.join(TRACE_FILE), &csv::to_bytes(&case.trace, 1))?;
         }
         if formats.png || formats.html {
             let path = dir.join(RESPONSE_PNG);

@@ -178,6 +178,35 @@ fn simulate_writes_the_trace_contract() {
     assert!(r.stderr.contains("--step"), "{}", r.stderr);
 }
 
+#[test]
+fn simulate_interval_writes_the_rows_of_a_suite_trace_interval() {
+    let tmp = Files::new();
+    let (u, p) = (bundled("units/frades2-dfim-kd8.toml"), bundled("profiles/rocof-1hz-1s.toml"));
+    let (u, p) = (u.to_str().unwrap(), p.to_str().unwrap());
+    let full = run(&["simulate", "--unit", u, "--profile", p]);
+    assert_eq!(full.code, 0, "{}", full.stderr);
+    let out = tmp.path().join("t.csv");
+    let r = run(&["simulate", "--unit", u, "--profile", p, "--interval", "0.01", "--out", out.to_str().unwrap()]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.contains("(2001 samples)"), "{}", r.stdout);
+    let thin = std::fs::read_to_string(&out).unwrap();
+    // 20 s every 10 ms, both ends: every tenth row of the full trace, the same bytes.
+    let every: Vec<&str> = full.stdout.lines().collect();
+    let kept: Vec<&str> = thin.lines().collect();
+    assert_eq!(kept.len(), 1 + 2001);
+    assert_eq!(kept[0], every[0], "the same header");
+    for (k, row) in kept[1..].iter().enumerate() {
+        assert_eq!(*row, every[1 + 10 * k], "row {k}");
+    }
+    // An interval that is not a whole number of steps is refused, naming the flag.
+    let r = run(&["simulate", "--unit", u, "--profile", p, "--interval", "0.0015"]);
+    assert_eq!(r.code, 2);
+    assert_eq!(r.stderr, "error: --interval: 0.0015 s is not a whole number of 0.001 s steps\n");
+    let r = run(&["simulate", "--unit", u, "--profile", p, "--interval", "0"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.starts_with("error: --interval: must be in [1e-6, 3600] s"), "{}", r.stderr);
+}
+
 /// Runs `run` on a suite whose unit or profile is given as text, expecting exit 2 with a
 /// message naming `file` and containing every `needle`.
 fn expect_bad(unit: &str, profile: &str, file: &str, needles: &[&str]) {

@@ -691,3 +691,77 @@ fn provenance_hashes_the_bytes_that_were_loaded_not_the_files_at_report_time() {
     let edited = format!("{:x}", sha2::Sha256::digest(b"edited after loading"));
     assert!(!page.contains(&edited));
 }
+
+/// Every file of a report folder, by path relative to it, with its bytes.
+fn folder_bytes(dir: &Path) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut todo = vec![dir.to_owned()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap().map(Result::unwrap) {
+            if e.file_type().unwrap().is_dir() {
+                todo.push(e.path());
+            } else {
+                out.insert(e.path().strip_prefix(dir).unwrap().to_owned(), std::fs::read(e.path()).unwrap());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn a_suite_on_one_thread_and_on_several_writes_the_same_bytes() {
+    // The cases run in parallel and each is thinned as it finishes; the report must not depend on
+    // the thread count or on which case finished first. Two units on a load step (a comparison,
+    // which needs the full-resolution frequencies) and a ramp.
+    let tmp = tempfile::tempdir().unwrap();
+    let suite = tmp.path().join("s.toml");
+    let b = root().join("test-profiles");
+    let text = format!(
+        "id = \"par\"\ntitle = \"t\"\n[report]\ntrace_interval_s = 0.01\n\
+         [[case]]\nunit = \"{u1}\"\nprofiles = [\"{island}\", \"{ramp}\"]\n\
+         [[case]]\nunit = \"{u2}\"\nprofiles = [\"{island}\", \"{ramp}\"]\n",
+        u1 = b.join("units/frades2-fixed-speed.toml").display(),
+        u2 = b.join("units/frades2-dfim-kd8.toml").display(),
+        island = b.join("profiles/island-load-plus20.toml").display(),
+        ramp = b.join("profiles/rocof-1hz-1s.toml").display(),
+    );
+    std::fs::write(&suite, text).unwrap();
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let run = pool.install(|| inertia_score::runner::run_suite(&suite)).unwrap();
+        let out = tmp.path().join(format!("out-{threads}"));
+        report::write_run(&run, &out, Formats::ALL).unwrap();
+        (run, folder_bytes(&out))
+    };
+    let (one, a) = on(1);
+    let (_, b) = on(3);
+    assert_eq!(one.scorecard.comparisons.len(), 1, "the DFIM set against the fixed-speed machine on the load step");
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (path, bytes) in &a {
+        assert!(bytes == &b[path], "{} differs between 1 and 3 threads", path.display());
+    }
+    // Each case keeps the rows of trace.csv only: 30 s of the island every 10 ms, both ends.
+    assert_eq!(one.cases[0].trace.len(), 3001);
+}
+
+#[test]
+fn the_first_error_in_suite_order_is_reported_though_later_cases_run_alongside() {
+    // The first case cannot be built (a grid smaller than the unit), the second names a profile
+    // that does not exist: run one after another, the first case's error came first.
+    let tmp = tempfile::tempdir().unwrap();
+    let b = root().join("test-profiles");
+    let small = std::fs::read_to_string(b.join("profiles/island-load-plus20.toml"))
+        .unwrap()
+        .replace("rated_power_mw = 4400.0", "rated_power_mw = 300.0");
+    assert!(small.contains("rated_power_mw = 300.0"), "the bundled island names its rating");
+    std::fs::write(tmp.path().join("small.toml"), small).unwrap();
+    let suite = tmp.path().join("s.toml");
+    let text = format!(
+        "id = \"err\"\ntitle = \"t\"\n[[case]]\nunit = \"{u}\"\nprofiles = [\"small.toml\"]\n\
+         [[case]]\nunit = \"{u}\"\nprofiles = [\"missing.toml\"]\n",
+        u = b.join("units/frades2-fixed-speed.toml").display()
+    );
+    std::fs::write(&suite, text).unwrap();
+    let err = inertia_score::runner::run_suite(&suite).err().expect("the suite fails").to_string();
+    assert!(err.contains("small.toml") && err.contains("must be larger than the unit"), "{err}");
+}
