@@ -274,9 +274,11 @@ pub fn thin_trace(trace: Trace, stride: usize) -> Trace {
         return trace;
     }
     let last = trace.len() - 1;
-    let pick = |col: &[f64]| -> Vec<f64> {
-        col.iter().enumerate().filter(|&(i, _)| i % stride == 0 || i == last).map(|(_, v)| *v).collect()
-    };
+    let mut rows: Vec<usize> = (0..=last).step_by(stride).collect();
+    if rows.last() != Some(&last) {
+        rows.push(last);
+    }
+    let pick = |col: &[f64]| -> Vec<f64> { rows.iter().map(|&i| col[i]).collect() };
     let thin = Trace::new(pick(trace.time_s()), pick(trace.frequency_hz()), pick(trace.power_mw()))
         .and_then(|t| match trace.speed_rpm() {
             Some(s) => t.with_speed(pick(s)),

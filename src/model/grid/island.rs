@@ -272,7 +272,8 @@ impl NetworkIsland {
         let a = C::new(0.0, 1.0 / self.x_sm + 1.0 / self.p.x_g); // ∂f/∂V
         for _ in 0..NEWTON_MAX_ITER {
             let f = mismatch(v);
-            if f.norm() < NEWTON_TOL {
+            // |f| < tol without the square root (hypot) of `norm`.
+            if f.norm_sqr() < NEWTON_TOL * NEWTON_TOL {
                 let i1 = (e1 - v) * y1;
                 let i2 = (e2 - v) * y2;
                 return Some(Bus { v, p_sm: (e1 * i1.conj()).re, p_g: (e2 * i2.conj()).re, p_damp });
@@ -289,7 +290,7 @@ impl NetworkIsland {
             let da = (-f.re * jab.im + jab.re * f.im) / det;
             let db = (-ab.re * f.im + ab.im * f.re) / det;
             v += C::new(da, db);
-            if !v.is_finite() || v.norm() < 1e-3 {
+            if !v.is_finite() || v.norm_sqr() < 1e-6 {
                 return None;
             }
         }
