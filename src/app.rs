@@ -86,8 +86,11 @@ pub fn execute(cmd: Command, progress: &dyn Progress) -> Result<Outcome> {
             if let Some(out) = &out {
                 report::write::check_report_target(out, report::SCORES_FILE)?;
             }
-            let run = runner::run_suite(&suite)?;
-            reported(&run, out, formats(&format))
+            let formats = formats(&format);
+            // scores.json alone draws no trace: each case keeps only its ends once scored.
+            let keep = if formats == report::Formats::JSON_ONLY { runner::Keep::Scores } else { runner::Keep::Reports };
+            let run = runner::run_suite_keeping(&suite, keep)?;
+            reported(&run, out, formats)
         }
         Command::Score(args) => {
             if let Some(out) = &args.out {

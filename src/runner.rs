@@ -251,16 +251,25 @@ pub fn annotate_load_steps(score: &mut CaseScore, profile: &ProfileFile) {
 /// Every case on a load step that is not a synchronous machine, set against each synchronous
 /// machine of the same rating on the same profile (the paper's islanded experiment: the ratio of
 /// mean ΔP in MW means something only between equal ratings), in suite order. `full[i]` is the
-/// full-resolution trace of `cases[i]` where it is on a load step (the comparison is of the
-/// frequencies sample by sample, at the resolution that was scored).
-fn reference_comparisons(cases: &[CaseRun], full: &[Option<Trace>]) -> Vec<ReferenceComparison> {
+/// full-resolution frequency of `cases[i]` (on `profiles[i]`) where it is on a load step (the
+/// comparison is of the frequencies sample by sample, at the resolution that was scored).
+fn reference_comparisons(
+    cases: &[CaseRun],
+    full: &[Option<FullFrequency>],
+    profiles: &[&ProfileFile],
+    step_s: f64,
+) -> Vec<ReferenceComparison> {
     let on_load_step = |c: &CaseRun| c.score.windows.first().is_some_and(|w| w.kind == WindowKind::LoadStep);
-    let at = |i: usize| full[i].as_ref().unwrap_or(&cases[i].trace);
+    // A case on a load step kept its full frequency; the trace is built for the comparison only.
+    let at = |i: usize| full[i].as_ref().and_then(|f| f.trace(profiles[i], step_s));
     let mut out = Vec::new();
     for (ri, r) in cases.iter().enumerate().filter(|(_, c)| on_load_step(c) && c.declaration.fixed_speed) {
+        let Some(rt) = at(ri) else { continue };
         for (ci, c) in cases.iter().enumerate().filter(|(_, c)| on_load_step(c) && !c.declaration.fixed_speed) {
             if c.score.profile == r.score.profile && c.declaration.rated_power_mw == r.declaration.rated_power_mw {
-                out.push(compare((&r.score, at(ri)), (&c.score, at(ci))));
+                if let Some(ct) = at(ci) {
+                    out.push(compare((&r.score, &rt), (&c.score, &ct)));
+                }
             }
         }
     }
@@ -297,6 +306,15 @@ pub fn stride(interval_s: Option<f64>, step_s: f64) -> usize {
     }
 }
 
+/// What a suite run keeps of each case's trace once the case is scored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Keep {
+    /// The rows the reports draw: every sample at the suite's `trace_interval_s`.
+    Reports,
+    /// The first and the last sample only: a run whose report is scores.json alone.
+    Scores,
+}
+
 /// A unit of a suite with its declaration and the profiles it runs, loaded.
 struct Loaded {
     path: PathBuf,
@@ -319,11 +337,28 @@ struct PendingCase<'a> {
 /// only where a comparison needs it (a load step).
 struct Finished {
     run: CaseRun,
-    full: Option<Trace>,
+    full: Option<FullFrequency>,
 }
 
-/// Assembles, simulates and scores one case, then keeps only what the reports draw.
-fn run_case(c: &PendingCase<'_>, suite: &SuiteFile, suite_path: &Path) -> Result<Finished> {
+/// The full-resolution frequency of a case on a load step, for the comparisons: the samples on
+/// the case's step grid, which is laid again from the profile when it is needed.
+struct FullFrequency {
+    frequency_hz: Vec<f64>,
+}
+
+impl FullFrequency {
+    /// As a trace for `compare`, which reads the time and the frequency only (the power column
+    /// is zeros): the times are the step grid the case was integrated on.
+    fn trace(&self, profile: &ProfileFile, step_s: f64) -> Option<Trace> {
+        let grid = StepGrid::new(profile.start_s(), profile.end_s(), step_s, &profile.breakpoints());
+        let n = self.frequency_hz.len();
+        (grid.len() == n).then_some(())?;
+        Trace::new(grid.times().to_vec(), self.frequency_hz.clone(), vec![0.0; n]).ok()
+    }
+}
+
+/// Assembles, simulates and scores one case, then keeps only what `keep` asks for.
+fn run_case(c: &PendingCase<'_>, suite: &SuiteFile, suite_path: &Path, keep: Keep) -> Result<Finished> {
     let step_s = suite.solver.step_s;
     let mut model =
         build_case(c.unit, &c.profile, step_s).map_err(|p| case_error(c.unit_path, &c.profile_path, suite_path, p))?;
@@ -339,10 +374,12 @@ fn run_case(c: &PendingCase<'_>, suite: &SuiteFile, suite_path: &Path) -> Result
         })?;
     score.notes = c.unit.defaults_used();
     let on_load_step = score.windows.first().is_some_and(|w| w.kind == WindowKind::LoadStep);
-    let full = on_load_step
-        .then(|| Trace::new(trace.time_s().to_vec(), trace.frequency_hz().to_vec(), trace.power_mw().to_vec()).ok())
-        .flatten();
-    let trace = thin_trace(trace, stride(suite.report.trace_interval_s, step_s));
+    let full = on_load_step.then(|| FullFrequency { frequency_hz: trace.frequency_hz().to_vec() });
+    let stride = match keep {
+        Keep::Reports => stride(suite.report.trace_interval_s, step_s),
+        Keep::Scores => usize::MAX,
+    };
+    let trace = thin_trace(trace, stride);
     Ok(Finished {
         run: CaseRun {
             score,
@@ -366,6 +403,11 @@ fn run_case(c: &PendingCase<'_>, suite: &SuiteFile, suite_path: &Path) -> Result
 /// collected in suite order. Fails (exit 2) on the first bad file or case in suite order, as a
 /// run one case after another would; verdicts that fail are results, not errors.
 pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
+    run_suite_keeping(suite_path, Keep::Reports)
+}
+
+/// [`run_suite`], keeping of each case's trace what `keep` asks for (the scores are the same).
+pub fn run_suite_keeping(suite_path: &Path, keep: Keep) -> Result<SuiteRun> {
     use rayon::prelude::*;
     let (suite, sha) = load_hashed::<SuiteFile>(suite_path)?;
     let mut inputs: Vec<InputFile> = Vec::new();
@@ -425,9 +467,9 @@ pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
             });
         }
     }
-    let done: Vec<Result<Finished>> = pending.par_iter().map(|c| run_case(c, &suite, suite_path)).collect();
+    let done: Vec<Result<Finished>> = pending.par_iter().map(|c| run_case(c, &suite, suite_path, keep)).collect();
     let mut cases: Vec<CaseRun> = Vec::with_capacity(done.len());
-    let mut full: Vec<Option<Trace>> = Vec::with_capacity(done.len());
+    let mut full: Vec<Option<FullFrequency>> = Vec::with_capacity(done.len());
     for d in done {
         let d = d?;
         cases.push(d.run);
@@ -441,9 +483,13 @@ pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
         suite: suite.id.clone(),
         pass: cases.iter().all(|c| c.score.pass),
         cases: cases.iter().map(|c| c.score.clone()).collect(),
-        comparisons: reference_comparisons(&cases, &full),
+        comparisons: reference_comparisons(
+            &cases,
+            &full,
+            &pending.iter().map(|c| &c.profile).collect::<Vec<_>>(),
+            suite.solver.step_s,
+        ),
     };
-    drop(full);
     Ok(SuiteRun {
         id: suite.id,
         title: suite.title,

@@ -742,6 +742,10 @@ fn a_suite_on_one_thread_and_on_several_writes_the_same_bytes() {
     }
     // Each case keeps the rows of trace.csv only: 30 s of the island every 10 ms, both ends.
     assert_eq!(one.cases[0].trace.len(), 3001);
+    // A scores.json-only run keeps each trace's two ends, and scores the same.
+    let lean = inertia_score::runner::run_suite_keeping(&suite, inertia_score::runner::Keep::Scores).unwrap();
+    assert!(lean.cases.iter().all(|c| c.trace.len() == 2));
+    assert_eq!(report::json::to_string(&lean.scorecard), report::json::to_string(&one.scorecard));
 }
 
 #[test]
