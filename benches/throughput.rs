@@ -189,6 +189,25 @@ fn sweep_cases_per_second(b: Bencher, threads: usize) {
         .bench(|| inertia_score::sweep::run(&spec, None, Some(threads), &|| {}).expect("sweep runs"));
 }
 
+/// The issue-16 sweep target (≥ 100 000 ten-second DFIM cases per minute on 2 threads): 8 grid
+/// points of the DFIM case (4 values of K_d × 2 RoCoFs), 10 s each, on 1 and 2 threads.
+#[divan::bench(args = [1, 2], sample_count = 10)]
+fn sweep_dfim_cases_per_second(b: Bencher, threads: usize) {
+    let spec = SweepSpec {
+        unit_path: profiles().join("units/frades2-dfim-kd8.toml"),
+        profile_path: profiles().join("profiles/rocof-2hz-1s.toml"),
+        step_s: STEP_S,
+        params: ["controller.kd_s=2,4,6,8", "rocof=1,2", "profile.duration_s=10"]
+            .iter()
+            .map(|p| Param::parse(p).expect("valid parameter"))
+            .collect(),
+        metrics: Vec::new(),
+        heatmap: None,
+    };
+    b.counter(ItemsCount::new(8_usize))
+        .bench(|| inertia_score::sweep::run(&spec, None, Some(threads), &|| {}).expect("sweep runs"));
+}
+
 /// A 1-hour recording at 50 samples/s (180 000 rows): 5 mHz frequency noise and 1 % power noise,
 /// and 20 events 180 s apart, each a fall of 1 Hz/s for 1 s, a hold of 5 s and a rise back, met
 /// by a τ = 8 s response behind a 0.1 s delay and a 0.2 s lag, with the rotor speed dipping.
