@@ -7,6 +7,7 @@ use crate::check;
 use crate::cli::{Command, ReportFormat, ScoreArgs};
 use crate::config::SolverSection;
 use crate::error::{Error, Result};
+use crate::import::resample::Resample;
 use crate::import::{ColumnMap, ImportOptions, Units, ValueSide};
 use crate::report;
 use crate::runner::{self, ScoreRequest};
@@ -242,6 +243,7 @@ fn score_request(a: &ScoreArgs) -> Result<ScoreRequest> {
             separator,
             decimal_comma: a.decimal_comma,
             values: if a.secondary { ValueSide::Secondary } else { ValueSide::Primary },
+            resample: a.resample.as_deref().map(Resample::parse).transpose()?.unwrap_or_default(),
             three_phase: match &a.phasor.three_phase {
                 Some(_) => Some(phasor_options(&a.phasor, None)?),
                 None if a.phasor.rate.is_some() || a.phasor.class != crate::cli::PhasorClass::P => {

@@ -16,6 +16,7 @@ pub mod csv;
 pub mod phasor;
 pub mod quality;
 pub mod recorded;
+pub mod resample;
 
 pub use recorded::load_profile;
 
@@ -262,6 +263,8 @@ pub struct ImportOptions {
     /// A three-phase waveform recording: frequency, power and the rest are derived from its
     /// voltages and currents ([`phasor`]); `None`: the file has frequency and power columns.
     pub three_phase: Option<phasor::PhasorOptions>,
+    /// Onto a uniform grid ([`resample`]): by default only a record that is not uniform.
+    pub resample: resample::Resample,
 }
 
 impl Default for ImportOptions {
@@ -273,6 +276,7 @@ impl Default for ImportOptions {
             decimal_comma: false,
             values: ValueSide::Primary,
             three_phase: None,
+            resample: resample::Resample::Auto,
         }
     }
 }
@@ -286,12 +290,16 @@ pub enum Locator {
     Records { file: PathBuf, record_bytes: usize },
     /// Phasors derived from a waveform recording: the time stamp of each.
     Phasors { file: PathBuf, time_s: Vec<f64> },
+    /// A record put on a uniform grid ([`resample`]): each grid sample names the row at or
+    /// before it in the file.
+    Resampled { inner: Box<Locator>, rows: Vec<usize> },
 }
 
 impl Locator {
     pub fn file(&self) -> &Path {
         match self {
             Self::Lines { file, .. } | Self::Records { file, .. } | Self::Phasors { file, .. } => file,
+            Self::Resampled { inner, .. } => inner.file(),
         }
     }
 
@@ -306,6 +314,9 @@ impl Locator {
             }
             Self::Phasors { time_s, .. } => {
                 time_s.get(row).map_or_else(|| format!("phasor {}", row + 1), |t| format!("the phasor at {t} s"))
+            }
+            Self::Resampled { inner, rows } => {
+                rows.get(row).map_or_else(|| format!("sample {}", row + 1), |&r| inner.describe(r))
             }
         }
     }
@@ -390,5 +401,18 @@ pub fn import(path: &Path, opts: &ImportOptions, bases: &Bases) -> Result<Import
     };
     let (trace, mut more) = quality::check_columns(columns.clone(), bases)?;
     checks.append(&mut more);
-    Ok(Imported { trace, format, locator: columns.locator, checks, sources: columns.sources, undefined })
+    // Phasors are on the estimator's own reporting grid; a span left out is a dead bus, which
+    // must stay out, so they are resampled only when asked.
+    let rule = match (opts.resample, &opts.three_phase) {
+        (resample::Resample::Auto, Some(_)) => resample::Resample::Off,
+        (rule, _) => rule,
+    };
+    let (trace, locator) = match resample::apply(&trace, &columns.locator, rule)? {
+        Some(r) => {
+            checks.push(r.check);
+            (r.trace, r.locator)
+        }
+        None => (trace, columns.locator),
+    };
+    Ok(Imported { trace, format, locator, checks, sources: columns.sources, undefined })
 }

@@ -8,8 +8,13 @@
 //! imposed RoCoF finite and equal to the recorded slope; a zero-order hold would put a phase
 //! step on the unit at every sample. The windows of a recorded profile are detected in the
 //! recorded frequency, as in a measured trace (`windows_from`, default `detection`).
+//!
+//! A recording whose rows are not uniform (another tool's change-only or variable-step export)
+//! is first put on a uniform grid by the same rule as `score` ([`super::resample`], applied by
+//! [`super::import`]): linear between close rows, held across a long gap, so a value written
+//! once at the start is a steady start and not a slow drift to the next row.
 
-use super::{Bases, ColumnMap, ImportOptions, Units};
+use super::{Bases, ColumnMap, ImportOptions, Unit, Units};
 use crate::config::{load_hashed, GridSection, ProfileFile};
 use crate::error::{num, Error, Problem, Result};
 use std::path::{Path, PathBuf};
@@ -47,8 +52,13 @@ pub fn load_profile(path: &Path) -> Result<(ProfileFile, Vec<(PathBuf, String)>)
         Some(spec) => Units::parse(spec).map_err(|e| usage("units", e))?,
         None => Units::default(),
     };
-    let opts =
-        ImportOptions { columns, units: Units { power: None, speed: None, ..units }, ..ImportOptions::default() };
+    // The power "column" is the frequency channel again: read in MW (factor 1, never used), so a
+    // COMTRADE channel in Hz is not refused as a power unit.
+    let opts = ImportOptions {
+        columns,
+        units: Units { power: Some(Unit::MW), speed: None, ..units },
+        ..ImportOptions::default()
+    };
     let bases = Bases { nominal_frequency_hz: f0, rated_power_mw: f64::INFINITY, rated_speed_rpm: 0.0 };
     let imported = super::import(&file, &opts, &bases).map_err(|e| recording_error(path, &file, e))?;
     sources.extend(imported.sources);

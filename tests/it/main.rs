@@ -8,6 +8,7 @@ mod check;
 mod cli;
 mod common;
 mod dfim;
+mod exports;
 mod fixed_speed;
 mod harness;
 mod import;

@@ -1,0 +1,268 @@
+//! Other tools' exports and recorders' files (issue 12): change-only and variable-step CSV
+//! exports put on a uniform grid (`score` and a recorded profile alike), a recorded profile read
+//! from COMTRADE, and a 10-minute recording of a bundled unit scored without its profile. The
+//! material is a model run under a realistic frequency with recorder noise (tests/it/synth.rs);
+//! the truth is the same run scored with its profile. Long records' report sizes are in
+//! reports.rs.
+
+use crate::common::{bin, bundled, rel, Files};
+use crate::synth::{model_run, profile_toml, write_csv, Event, Noise, Onset};
+use inertia_metrics::{Thresholds, Trace, WindowScore};
+use inertia_score::runner;
+use serde_json::Value;
+use std::fmt::Write as _;
+use std::path::Path;
+
+fn unit_text(id: &str) -> String {
+    std::fs::read_to_string(bundled(&format!("units/{id}.toml"))).unwrap()
+}
+
+/// Runs `score` and returns (exit code, stderr, scores.json when written).
+fn score_cli(args: &[&str], out: &Path) -> (i32, String, Option<Value>) {
+    let o = bin().arg("score").args(args).arg("--out").arg(out).args(["--format", "json"]).output().unwrap();
+    let scores = std::fs::read_to_string(out.join("scores.json")).ok().map(|s| serde_json::from_str(&s).unwrap());
+    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned(), scores)
+}
+
+/// The scored window of `case` (scores.json) that holds [a, a + 0.5 s].
+fn window_over(case: &Value, a: f64) -> &Value {
+    case["windows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|w| w["start_s"].as_f64().unwrap() < a + 0.1 && w["end_s"].as_f64().unwrap() > a + 0.5)
+        .unwrap_or_else(|| panic!("no window over {a} s: {}", case["windows"]))
+}
+
+/// The window of a run's score that starts at the steep part's start `a`.
+fn truth_at(windows: &[WindowScore], a: f64) -> &WindowScore {
+    windows.iter().find(|w| (w.start_s - a).abs() < 1e-6).unwrap_or_else(|| panic!("no window at {a}: {windows:?}"))
+}
+
+fn check(case: &Value, name: &str) -> String {
+    case["data_quality"]["checks"].as_array().unwrap().iter().find(|c| c["check"] == name).map_or_else(
+        || panic!("no `{name}` check: {}", case["data_quality"]),
+        |c| c["detail"].as_str().unwrap().to_owned(),
+    )
+}
+
+// ---------------------------------------------------------------------------------------------
+// Change-only and variable-step exports.
+// ---------------------------------------------------------------------------------------------
+
+/// A grid event at 20 s: the RoCoF rising as a sigmoid over 1.4 s to −1 Hz/s, 1 s of steep ramp.
+fn export_event() -> Event {
+    Event {
+        start_s: 20.0,
+        rocof_hz_per_s: -1.0,
+        onset: Onset::Sigmoid { centre_s: 0.7, width_s: 0.15 },
+        curve_s: 1.4,
+        steep_s: 1.0,
+    }
+}
+
+/// A simulation tool's export of a 1-ms trace: a row at 0 s (the steady state, written once),
+/// nothing until the event, then rows at a variable-step solver's steps (1, 2, 5 ms) from
+/// 19.95 s to 27 s, 100 ms steps to 35 s, and one row at the end with the last values (nothing
+/// changed after). Frequency and power carry recorder noise (5 mHz, 1 MW) on the written rows.
+fn change_only_csv(trace: &Trace, seed: u64) -> String {
+    let t = trace.time_s();
+    let (f, p) = (trace.frequency_hz(), trace.power_mw());
+    let at = |x: f64| t.partition_point(|&v| v < x - 1e-9);
+    let mut rows = vec![0];
+    let mut i = at(19.95);
+    let mut k = 0;
+    while t[i] < 27.0 {
+        rows.push(i);
+        i += [1, 2, 5][k % 3];
+        k += 1;
+    }
+    while t[i] < 35.0 {
+        rows.push(i);
+        i += 100;
+    }
+    rows.push(t.len() - 1);
+    let mut rng = Noise::new(seed);
+    let mut s = String::from("# exported by a simulation tool: a row when a value changes\ntime,f_hz,p_mw\n");
+    for (j, &r) in rows.iter().enumerate() {
+        let (nf, np) = if j == 0 || j == rows.len() - 1 { (0.0, 0.0) } else { (0.005 * rng.gauss(), rng.gauss()) };
+        let last = j == rows.len() - 1;
+        // The last row repeats the values of the row before it: nothing changed since.
+        let r_val = if last { rows[j - 1] } else { r };
+        let _ = writeln!(s, "{},{},{}", t[r], f[r_val] + nf, p[r_val] + np);
+    }
+    s
+}
+
+/// Regression: an export with rows at 0 s, then at solver steps from 19.95 s, then at 40 s
+/// could not be scored (no pre-event samples before the detected window; RoCoF across the 20 s
+/// gap). It is put on a uniform grid (the default rule: linear between close rows, the value
+/// held across a gap far longer than the typical step), the value held from the first row is
+/// the pre-event steady state, and `score` without a profile gives the dp_ratio and τ_eff of the
+/// full 1-ms trace within 2 %, for the synchronous machine and the DFIM (and, for the machine,
+/// those of the trace scored with its profile). `--resample 1ms` gives the same; `data_quality`
+/// says what was done.
+#[test]
+fn a_change_only_export_scores_like_the_full_trace() {
+    let ev = export_event();
+    let pts = ev.profile_points(0.05, 0.0, 40.0);
+    let files = Files::new();
+    let (a, _) = ev.steep_span_s();
+    for (k, unit_id) in ["frades2-fixed-speed", "frades2-dfim-kd8"].iter().enumerate() {
+        let (unit, profile, trace) = model_run(&unit_text(unit_id), &profile_toml("export", 40.0, &pts), 1e-3);
+        let unit_path = bundled(&format!("units/{unit_id}.toml"));
+        let full = files.path().join(format!("full-{k}.csv"));
+        write_csv(&full, &trace);
+        let (code, err, sc) = score_cli(
+            &["--trace", full.to_str().unwrap(), "--unit", unit_path.to_str().unwrap()],
+            &files.path().join(format!("full-{k}")),
+        );
+        assert!(code < 2, "{err}");
+        let full = sc.unwrap();
+        let truth = window_over(&full["cases"][0], a).clone();
+        if k == 0 {
+            let run = runner::score_profile(
+                "run",
+                &trace,
+                &runner::declaration(&unit, None),
+                &profile,
+                &Thresholds::default(),
+            )
+            .unwrap();
+            let run = truth_at(&run.windows, a);
+            for m in ["dp_ratio", "tau_eff_s"] {
+                let (got, want) = (truth[m].as_f64().unwrap(), run.metric(m).flatten().unwrap());
+                assert!(rel(got, want) < 0.02, "{unit_id}: {m} {got} vs run's {want}");
+            }
+        }
+        let csv = files.write(&format!("export-{k}.csv"), &change_only_csv(&trace, 3 + k as u64));
+        for resample in [None, Some("1ms")] {
+            let mut args = vec!["--trace", csv.to_str().unwrap(), "--unit", unit_path.to_str().unwrap()];
+            args.extend(["--columns", "time=time,frequency=f_hz,power=p_mw,speed=none"]);
+            if let Some(r) = resample {
+                args.extend(["--resample", r]);
+            }
+            let (code, err, sc) = score_cli(&args, &files.path().join(format!("out-{k}-{resample:?}")));
+            assert!(code < 2, "{unit_id} {resample:?}: {err}");
+            let sc = sc.unwrap();
+            let case = &sc["cases"][0];
+            let w = window_over(case, a);
+            for m in ["dp_ratio", "tau_eff_s"] {
+                let (got, want) = (w[m].as_f64().unwrap(), truth[m].as_f64().unwrap());
+                assert!(rel(got, want) < 0.02, "{unit_id} {resample:?}: {m} {got} vs the full trace's {want}");
+            }
+            let detail = check(case, "resampling");
+            let grid =
+                if resample.is_some() { "by --resample onto a uniform 0.001 s grid" } else { "by the default rule" };
+            assert!(detail.contains("not uniform") && detail.contains(grid), "{detail}");
+            assert!(detail.contains("2 gap(s) longer than 100 × the median step held"), "{detail}");
+            // The steady state held from the first row is a valid pre-event reference.
+            let pre = check(case, "pre-event samples");
+            assert!(!pre.starts_with("only"), "{pre}");
+            assert!(case["pre_event"]["start_s"].as_f64().unwrap() > 1.0, "{}", case["pre_event"]);
+        }
+    }
+}
+
+/// The same export's frequency as a recorded profile: the model under it scores like the model
+/// under the exact event (the held first value is the steady start, not a 20 s drift).
+#[test]
+fn a_change_only_export_is_a_recorded_profile() {
+    let ev = export_event();
+    let pts = ev.profile_points(0.05, 0.0, 40.0);
+    let (unit, profile, trace) =
+        model_run(&unit_text("frades2-fixed-speed"), &profile_toml("export", 40.0, &pts), 1e-3);
+    let decl = runner::declaration(&unit, None);
+    let truth = runner::score_profile("run", &trace, &decl, &profile, &Thresholds::default()).unwrap();
+    let (a, _) = ev.steep_span_s();
+    let truth = truth_at(&truth.windows, a);
+    let files = Files::new();
+    files.write("export.csv", &change_only_csv(&trace, 9));
+    let rec = files.write(
+        "recorded.toml",
+        "id = \"export\"\ntitle = \"an export\"\nsource = \"tests/it/exports.rs\"\nduration_s = 100.0\n\
+         nominal_frequency_hz = 50.0\n[grid]\nkind = \"infinite\"\nrecording = \"export.csv\"\ncolumns = \
+         \"time=time,frequency=f_hz\"\n",
+    );
+    let (u, p, tr) = runner::simulate_files(&bundled("units/frades2-fixed-speed.toml"), &rec, 1e-3).unwrap();
+    let got = runner::score_profile("rec", &tr, &runner::declaration(&u, None), &p, &Thresholds::default()).unwrap();
+    let w = got.windows.iter().find(|w| w.start_s < a + 0.1 && w.end_s > a + 0.5).expect("a window on the ramp");
+    for m in ["dp_ratio", "tau_eff_s"] {
+        let (g, e) = (w.metric(m).flatten().unwrap(), truth.metric(m).flatten().unwrap());
+        assert!(rel(g, e) < 0.02, "{m} {g} vs {e}");
+    }
+    // Before the event the imposed frequency is the first row's, held: the unit stays still.
+    let t = tr.time_s();
+    let i = t.partition_point(|&x| x < 19.0);
+    let p0 = tr.power_mw()[0];
+    assert!(tr.power_mw()[..i].iter().all(|v| (v - p0).abs() < 1e-6), "the unit moved before the event");
+}
+
+// ---------------------------------------------------------------------------------------------
+// A recorded profile from COMTRADE.
+// ---------------------------------------------------------------------------------------------
+
+/// `recording = "x.cfg"` reads the frequency channel of a COMTRADE recording (mapped by channel
+/// id, in mHz here through `units`) and scores as the same samples from a CSV.
+#[test]
+fn a_recorded_profile_reads_comtrade() {
+    use crate::import::{write_comtrade, Spec, Synthetic};
+    let ev = export_event();
+    let fs = 50.0;
+    let t: Vec<f64> = (0..=(40.0 * fs) as usize).map(|i| i as f64 / fs).collect();
+    let mut rng = Noise::new(21);
+    let f: Vec<f64> = t.iter().map(|&x| 50.0 + ev.deviation_hz(x) + 0.005 * rng.gauss()).collect();
+    let s = Synthetic { t: t.clone(), f: f.clone(), p: vec![300.0; t.len()], n: vec![365.0; t.len()] };
+    let files = Files::new();
+    let mut csv = String::from("t,f\n");
+    for (a, b) in t.iter().zip(&f) {
+        let _ = writeln!(csv, "{a},{b}");
+    }
+    files.write("rec.csv", &csv);
+    // COMTRADE stores the frequency with a resolution of 0.1 mHz: the CSV gets the same values.
+    let cfg = write_comtrade(files.path(), "rec", &s, fs, Spec { rev: 1999, ty: "BINARY", stamps: true });
+    let head = "id = \"rec\"\ntitle = \"t\"\nsource = \"tests/it/exports.rs\"\nduration_s = 40.0\n\
+                nominal_frequency_hz = 50.0\n[grid]\nkind = \"infinite\"\n";
+    let from_cfg = files.write(
+        "cfg.toml",
+        &format!("{head}recording = \"{}\"\ncolumns = \"frequency=F\"\n", cfg.file_name().unwrap().to_str().unwrap()),
+    );
+    let unit = bundled("units/frades2-fixed-speed.toml");
+    let (u, p, tr) = runner::simulate_files(&unit, &from_cfg, 1e-3).unwrap();
+    let got = runner::score_profile("cfg", &tr, &runner::declaration(&u, None), &p, &Thresholds::default()).unwrap();
+    let (a, _) = ev.steep_span_s();
+    let w = got.windows.iter().find(|w| w.start_s < a + 0.1 && w.end_s > a + 0.5).expect("a window on the ramp");
+    // The COMTRADE channel is the CSV's frequency quantised to 0.1 mHz.
+    let quantised: Vec<f64> = f.iter().map(|v| 1e-4 * ((v - 50.0) / 1e-4).round() + 50.0).collect();
+    let mut csv = String::from("t,f\n");
+    for (a, b) in t.iter().zip(&quantised) {
+        let _ = writeln!(csv, "{a},{b}");
+    }
+    files.write("rec.csv", &csv);
+    let from_csv =
+        files.write("csv.toml", &format!("{head}recording = \"rec.csv\"\ncolumns = \"time=t,frequency=f\"\n"));
+    let (u2, p2, tr2) = runner::simulate_files(&unit, &from_csv, 1e-3).unwrap();
+    let want =
+        runner::score_profile("csv", &tr2, &runner::declaration(&u2, None), &p2, &Thresholds::default()).unwrap();
+    assert_eq!(got.windows.len(), want.windows.len());
+    let v = want.windows.iter().find(|x| x.start_s == w.start_s).expect("the same window");
+    for m in ["dp_ratio", "tau_eff_s", "mean_dp_mw"] {
+        let (g, e) = (w.metric(m).flatten().unwrap(), v.metric(m).flatten().unwrap());
+        assert!(rel(g, e) < 1e-6, "{m}: COMTRADE {g} vs CSV {e}");
+    }
+    let r = w.dp_ratio.unwrap();
+    assert!((0.85..1.15).contains(&r), "dp_ratio {r}");
+    // Through the binary too: `run` of a suite with the COMTRADE profile.
+    let suite = files.write(
+        "suite.toml",
+        &format!(
+            "id = \"cfg\"\ntitle = \"t\"\n[solver]\nstep_s = 0.001\n[[case]]\nunit = {:?}\nprofiles = [\"cfg.toml\"]\n",
+            unit.display().to_string()
+        ),
+    );
+    let o = bin()
+        .args(["run", suite.to_str().unwrap(), "--format", "json", "--out", files.path().join("o").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+}
