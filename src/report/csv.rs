@@ -2,6 +2,11 @@
 //! model's internal signals. Numbers use the shortest round-trip formatting (ryu), so a trace
 //! read back gives the same doubles; the header goes through the csv writer, which quotes a
 //! column name that needs it.
+//!
+//! A long trace is thinned ([`trace_stride`]): without `[report] trace_interval_s`, every
+//! k-th sample is written so that the file holds at most [`MAX_TRACE_CELLS`] numbers (a 10-minute
+//! run at 1 ms: every 5th sample of the machine's 8 columns, about 17 MB). The scores are
+//! computed on the full trace; the thinned one is for charts and for reading.
 
 use inertia_metrics::Trace;
 use std::io::Write;
@@ -40,6 +45,20 @@ pub fn to_bytes(trace: &Trace, stride: usize) -> Vec<u8> {
     buf
 }
 
+/// Numbers a trace.csv holds at most when no interval is asked (about 18 MB): 20 minutes of a
+/// 4-column recording at 50 samples/s, or a 2-minute run of a 8-column model at 1 ms, in full.
+pub const MAX_TRACE_CELLS: usize = 1_000_000;
+
+/// The stride of a case's trace.csv: `interval_s` when the suite asks for one, else the
+/// smallest that keeps the file within [`MAX_TRACE_CELLS`].
+pub fn trace_stride(trace: &Trace, interval_s: Option<f64>, step_s: Option<f64>) -> usize {
+    if interval_s.is_some() {
+        return stride(interval_s, step_s);
+    }
+    let cells = trace.len() * trace.columns().len();
+    cells.div_ceil(MAX_TRACE_CELLS).max(1)
+}
+
 /// The stride that writes a sample every `interval_s` on a trace sampled every `step_s`.
 pub fn stride(interval_s: Option<f64>, step_s: Option<f64>) -> usize {
     match (interval_s, step_s) {
@@ -68,5 +87,11 @@ mod tests {
         assert_eq!(times, [t[0], t[4], t[8], t[10]]);
         assert_eq!(stride(Some(0.01), Some(0.001)), 10);
         assert_eq!(stride(None, Some(0.001)), 1);
+        // A long trace is thinned to the cell budget; an asked interval wins.
+        let n = 600_001;
+        let long = Trace::new((0..n).map(|i| i as f64 * 1e-3).collect(), vec![50.0; n], vec![1.0; n]).unwrap();
+        assert_eq!(trace_stride(&long, None, Some(0.001)), 2);
+        assert_eq!(trace_stride(&long, Some(0.001), Some(0.001)), 1);
+        assert_eq!(trace_stride(&tr, None, None), 1);
     }
 }

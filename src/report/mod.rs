@@ -70,7 +70,7 @@ pub fn write_run(run: &SuiteRun, out: &Path, formats: Formats) -> Result<PathBuf
         }
         let dir = staged.subdir(Path::new(&case.score.id))?;
         if formats.csv {
-            let stride = csv::stride(run.trace_interval_s, run.step_s);
+            let stride = csv::trace_stride(&case.trace, run.trace_interval_s, run.step_s);
             write_atomic(&dir.join(TRACE_FILE), &csv::to_bytes(&case.trace, stride))?;
         }
         if formats.png || formats.html {

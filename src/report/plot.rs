@@ -98,8 +98,9 @@ impl Chart {
             Self::Case(_) => (1280, 960),
             Self::Linearity(_) => (1280, 720),
             Self::TauEff(s) => {
-                let rows: usize = s.units.iter().map(|u| u.points.len().max(1)).sum();
-                (1280, (150 + 40 * s.units.len() + 22 * rows).max(320) as u32)
+                let rows: usize = tau_layout(s).iter().map(TauRows::rows).sum();
+                let h = TAU_HEAD_PX + TAU_UNIT_PX * s.units.len() + TAU_ROW_PX * rows;
+                (1280, (h.max(320) as u32).min(MAX_CHART_PX))
             }
         }
     }
@@ -113,6 +114,55 @@ impl Chart {
             Self::TauEff(s) => draw_tau(root, &s.limited()?),
         }
     }
+}
+
+/// No chart is larger than this in either dimension, px, whatever the number of windows: the
+/// τ_eff chart shows the steepest windows of each unit that fit and counts the rest (every
+/// window is in scores.json).
+pub const MAX_CHART_PX: u32 = 4000;
+/// τ_eff chart layout: title and axis, each unit's gap, each window's row, px.
+const TAU_HEAD_PX: usize = 150;
+const TAU_UNIT_PX: usize = 40;
+const TAU_ROW_PX: usize = 22;
+
+/// What one unit shows on the τ_eff chart: the indices of the points drawn (in their order) and
+/// how many are left out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TauRows {
+    pub shown: Vec<usize>,
+    pub hidden: usize,
+}
+
+impl TauRows {
+    /// Rows it takes: one per point shown (at least one), and one for the count of the rest.
+    pub fn rows(&self) -> usize {
+        self.shown.len().max(1) + usize::from(self.hidden > 0)
+    }
+}
+
+/// Every point when the chart fits [`MAX_CHART_PX`]; else, per unit, the steepest windows (by
+/// |RoCoF|) that fit its share of the rows, in their order, and a count of the rest.
+pub fn tau_layout(s: &SuitePlot) -> Vec<TauRows> {
+    let units = s.units.len().max(1);
+    let budget = (MAX_CHART_PX as usize).saturating_sub(TAU_HEAD_PX + TAU_UNIT_PX * units) / TAU_ROW_PX;
+    let total: usize = s.units.iter().map(|u| u.points.len().max(1)).sum();
+    if total <= budget {
+        return s.units.iter().map(|u| TauRows { shown: (0..u.points.len()).collect(), hidden: 0 }).collect();
+    }
+    let share = (budget / units).saturating_sub(1).max(1);
+    s.units
+        .iter()
+        .map(|u| {
+            let mut idx: Vec<usize> = (0..u.points.len()).collect();
+            idx.sort_by(|&a, &b| {
+                u.points[b].rocof_hz_per_s.abs().total_cmp(&u.points[a].rocof_hz_per_s.abs()).then(a.cmp(&b))
+            });
+            idx.truncate(share);
+            idx.sort_unstable();
+            let hidden = u.points.len() - idx.len();
+            TauRows { shown: idx, hidden }
+        })
+        .collect()
 }
 
 /// The largest magnitude a chart draws: larger finite values are drawn at this value. Far
@@ -821,6 +871,44 @@ fn draw_linearity<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &SuitePl
     Ok(())
 }
 
+/// Each unit's first and last row on the τ_eff chart (a gap before each, a smaller one after),
+/// and the rows in all.
+fn tau_row_spans(shown: &[TauRows]) -> (f64, Vec<(f64, f64)>) {
+    let mut rows = 0.0;
+    let mut spans = Vec::with_capacity(shown.len());
+    for r in shown {
+        rows += 0.8;
+        let first = rows;
+        rows += r.rows() as f64;
+        spans.push((first, rows));
+        rows += 0.4;
+    }
+    (rows, spans)
+}
+
+/// The row that counts a unit's windows left off the τ_eff chart, with the range of all of them.
+fn draw_hidden_count<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    u: &SuiteUnit,
+    hidden: usize,
+    at: (i32, i32),
+) -> Drawn {
+    let taus: Vec<f64> = u.points.iter().filter_map(|p| p.tau_eff_s).collect();
+    let lo = taus.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = taus.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let range = if lo <= hi {
+        format!(", τ_eff of all {} from {} to {} s", u.points.len(), fmt_num(lo), fmt_num(hi))
+    } else {
+        String::new()
+    };
+    root.draw(&Text::new(
+        format!("… and {hidden} more windows, less steep{range}: every window is in scores.json"),
+        (at.0 + 6, at.1),
+        font(LABEL_PX - 2).pos(Pos::new(HPos::Left, VPos::Center)),
+    ))?;
+    Ok(())
+}
+
 fn draw_tau<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &SuitePlot) -> Drawn {
     let (w, h) = root.dim_in_pixel();
     let (head, body) = root.split_vertically(64);
@@ -832,16 +920,9 @@ fn draw_tau<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &SuitePlot) ->
     ))?;
     let label_w = 250;
     let (labels, area) = body.split_horizontally(label_w);
-    // Rows from the top: a gap, then one row per window, per unit.
-    let mut rows = 0.0;
-    let mut layout = Vec::new();
-    for u in &s.units {
-        rows += 0.8;
-        let first = rows;
-        rows += u.points.len().max(1) as f64;
-        layout.push((first, rows));
-        rows += 0.4;
-    }
+    // Rows from the top: a gap, then one row per window shown (and one counting the rest), per unit.
+    let shown = tau_layout(s);
+    let (rows, layout) = tau_row_spans(&shown);
     let rows = rows.max(1.0);
     let xmax = s
         .units
@@ -873,9 +954,13 @@ fn draw_tau<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &SuitePlot) ->
         .draw()?;
     let y = |r: f64| rows - r;
     let base = labels.get_base_pixel();
-    for (k, (u, &(first, last))) in s.units.iter().zip(&layout).enumerate() {
+    for (k, ((u, &(first, last)), rows)) in s.units.iter().zip(&layout).zip(&shown).enumerate() {
         let c = UNIT_COLOURS[k % UNIT_COLOURS.len()];
-        for (i, p) in u.points.iter().enumerate() {
+        if rows.hidden > 0 {
+            let at = chart.backend_coord(&(0.0, y(first + rows.shown.len().max(1) as f64 + 0.5)));
+            draw_hidden_count(root, u, rows.hidden, at)?;
+        }
+        for (i, p) in rows.shown.iter().map(|&j| &u.points[j]).enumerate() {
             let top = first + i as f64 + 0.15;
             let bottom = first + i as f64 + 0.85;
             let label = format!("{} Hz/s", fmt_num(p.rocof_hz_per_s));

@@ -2,8 +2,8 @@
 //! exports put on a uniform grid (`score` and a recorded profile alike), a recorded profile read
 //! from COMTRADE, and a 10-minute recording of a bundled unit scored without its profile. The
 //! material is a model run under a realistic frequency with recorder noise (tests/it/synth.rs);
-//! the truth is the same run scored with its profile. Long records' report sizes are in
-//! reports.rs.
+//! the truth is the same run scored with its profile; and the reports of a 10-minute recorded
+//! profile, their size and their charts' size.
 
 use crate::common::{bin, bundled, rel, Files};
 use crate::synth::{model_run, profile_toml, write_csv, Event, Noise, Onset};
@@ -265,4 +265,144 @@ fn a_recorded_profile_reads_comtrade() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+// ---------------------------------------------------------------------------------------------
+// A realistic 10-minute frequency.
+// ---------------------------------------------------------------------------------------------
+
+/// A realistic 10-minute grid frequency: four events with curved onsets (a dip, a slow recovery,
+/// the steepest dip at 330 s falling 0.2 Hz/s for 5 s after a 2-s sigmoid onset, and a rise),
+/// each holding after it, summed.
+pub fn ten_minutes() -> Vec<Event> {
+    vec![
+        Event {
+            start_s: 60.0,
+            rocof_hz_per_s: -0.1,
+            onset: Onset::Exponential { tau_s: 0.8 },
+            curve_s: 3.0,
+            steep_s: 4.0,
+        },
+        Event {
+            start_s: 200.0,
+            rocof_hz_per_s: 0.05,
+            onset: Onset::Sigmoid { centre_s: 1.5, width_s: 0.4 },
+            curve_s: 3.0,
+            steep_s: 8.0,
+        },
+        Event {
+            start_s: 330.0,
+            rocof_hz_per_s: -0.2,
+            onset: Onset::Sigmoid { centre_s: 1.0, width_s: 0.25 },
+            curve_s: 2.0,
+            steep_s: 5.0,
+        },
+        Event {
+            start_s: 480.0,
+            rocof_hz_per_s: 0.15,
+            onset: Onset::Exponential { tau_s: 0.5 },
+            curve_s: 2.0,
+            steep_s: 4.0,
+        },
+    ]
+}
+
+/// The 10-minute frequency sampled at `rate_hz` with 5 mHz of recorder noise: (t, f in Hz).
+pub fn ten_minute_record(rate_hz: f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
+    let events = ten_minutes();
+    let t: Vec<f64> = (0..=(600.0 * rate_hz).round() as usize).map(|i| i as f64 / rate_hz).collect();
+    let mut rng = Noise::new(seed);
+    let f =
+        t.iter().map(|&x| 50.0 + events.iter().map(|e| e.deviation_hz(x)).sum::<f64>() + 0.005 * rng.gauss()).collect();
+    (t, f)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reports of long records.
+// ---------------------------------------------------------------------------------------------
+
+/// Width and height of a PNG file, from its IHDR chunk.
+fn png_size(path: &Path) -> (u32, u32) {
+    let b = std::fs::read(path).unwrap();
+    assert_eq!(&b[1..4], b"PNG", "{}", path.display());
+    let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+    (be(16), be(20))
+}
+
+/// Every file under `dir`, with its size.
+fn files_under(dir: &Path) -> Vec<(std::path::PathBuf, u64)> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(files_under(&p));
+        } else {
+            let n = std::fs::metadata(&p).unwrap().len();
+            out.push((p, n));
+        }
+    }
+    out
+}
+
+/// Regression: a 10-minute recorded profile gave 481 windows, 391 MB of reports and a
+/// 1280 × 32 834 px τ_eff chart. The same kind of run (a 1-sample/s, 5-mHz-noise recording whose
+/// every segment is a window, scored down to 0.0001 Hz/s, the machine simulated at 1 ms) gives
+/// reports under 50 MB, every chart (PNG, and the SVG of the pages) within 4000 px each way, and
+/// a scorecard that still lists every scored window.
+#[test]
+fn a_ten_minute_recorded_profile_gives_small_reports_and_bounded_charts() {
+    let files = Files::new();
+    let (t, mut f) = ten_minute_record(1.0, 41);
+    // Two quiet seconds first: the first segment's window needs an undisturbed start.
+    f[..=2].fill(50.0);
+    let mut csv = String::from("t,f\n");
+    for (a, b) in t.iter().zip(&f) {
+        let _ = writeln!(csv, "{a},{b}");
+    }
+    files.write("rec.csv", &csv);
+    files.write(
+        "long.toml",
+        "id = \"long\"\ntitle = \"t\"\nsource = \"tests/it/exports.rs\"\nduration_s = 600.0\n\
+         nominal_frequency_hz = 50.0\n[grid]\nkind = \"infinite\"\nrecording = \"rec.csv\"\ncolumns = \
+         \"time=t,frequency=f\"\nwindows_from = \"segments\"\n",
+    );
+    let suite = files.write(
+        "suite.toml",
+        &format!(
+            "id = \"long\"\ntitle = \"long\"\n[solver]\nstep_s = 0.001\n[[case]]\nunit = {:?}\nprofiles = \
+             [\"long.toml\"]\n[thresholds]\nmin_rocof_hz_per_s = 0.0001\n",
+            bundled("units/frades2-fixed-speed.toml").display().to_string()
+        ),
+    );
+    let out = files.path().join("out");
+    let o = bin().args(["run", suite.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+    assert!(o.status.code().unwrap() < 2, "{}", String::from_utf8_lossy(&o.stderr));
+    let sc: Value = serde_json::from_str(&std::fs::read_to_string(out.join("scores.json")).unwrap()).unwrap();
+    let windows = sc["cases"][0]["windows"].as_array().unwrap().len();
+    assert!(windows > 400, "{windows} scored windows: the test needs hundreds");
+    let all = files_under(&out);
+    let total: u64 = all.iter().map(|(_, n)| n).sum();
+    assert!(total < 50 << 20, "{} MB of reports: {all:?}", total >> 20);
+    for (p, _) in &all {
+        match p.extension().and_then(|e| e.to_str()) {
+            Some("png") => {
+                let (w, h) = png_size(p);
+                assert!(w <= 4000 && h <= 4000, "{}: {w} × {h} px", p.display());
+            }
+            Some("html") => {
+                let page = std::fs::read_to_string(p).unwrap();
+                for (i, _) in page.match_indices("<svg") {
+                    let tag = &page[i..i + page[i..].find('>').unwrap()];
+                    for attr in ["width=\"", "height=\""] {
+                        if let Some(j) = tag.find(attr) {
+                            let v: String = tag[j + attr.len()..].chars().take_while(char::is_ascii_digit).collect();
+                            let v: u32 = v.parse().unwrap();
+                            assert!(v <= 4000, "{}: an SVG {attr}{v}", p.display());
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
 }
