@@ -17,7 +17,7 @@ use crate::solver::{integrate, StepGrid};
 use inertia_metrics::compare::{compare, ReferenceComparison};
 use inertia_metrics::detect::{detect_events, DetectOptions};
 use inertia_metrics::numeric::finite;
-use inertia_metrics::window::{baseline, SpeedBands};
+use inertia_metrics::window::{event_baselines, SpeedBands};
 use inertia_metrics::WindowKind;
 use inertia_metrics::{
     score_window, screen, CaseScore, DataQuality, DetectedEvent, EnergyStore, PreEvent, Scorecard, Thresholds,
@@ -156,9 +156,28 @@ pub fn score_trace(
             windows: windows.len(),
         });
     }
-    let base = baseline(trace, &scored)?;
+    // Each event of a long record is scored from the operating point just before it.
+    let bases = event_baselines(trace, &scored)?;
+    let base = bases.iter().copied().min_by(|a, b| a.start_s.total_cmp(&b.start_s)).expect("one per window");
     let opts = thresholds.score_options();
-    let scores: Vec<_> = scored.iter().map(|w| score_window(trace, unit, &base, w, &opts)).collect();
+    let scores: Vec<_> = scored
+        .iter()
+        .zip(&bases)
+        .map(|(w, b)| {
+            let mut s = score_window(trace, unit, b, w, &opts);
+            if b.start_s != base.start_s {
+                s.notes.push(format!(
+                    "ΔP from this event's own pre-event reference, {} s to {} s ({} MW): it starts {} s or more \
+                     after the previous window",
+                    num(b.start_s),
+                    num(b.end_s),
+                    num(b.power_mw),
+                    num(inertia_metrics::window::EVENT_SEPARATION_S)
+                ));
+            }
+            s
+        })
+        .collect();
     let mut verdicts: Vec<Verdict> =
         scores.iter().enumerate().flat_map(|(i, w)| thresholds.window_verdicts(i, w, unit)).collect();
     let flags = inertia_metrics::case_flags(trace, unit);

@@ -15,7 +15,7 @@
 //! Every segment of the fit whose slope reaches the threshold is a [`Window`] of kind `Ramp`, so
 //! a down-then-up event gives two windows sharing their middle breakpoint, like the profile.
 
-use crate::numeric::{median_step, noise_sigma, solve_dense};
+use crate::numeric::{median_in_place, median_step, noise_sigma, solve_dense};
 use crate::scorecard::DetectedEvent;
 use crate::trace::Trace;
 use crate::window::{Window, WindowKind};
@@ -121,6 +121,9 @@ pub fn onset_window_s(t: &[f64]) -> f64 {
 /// response. Where the sliding window runs out of data before the threshold is met, the onset
 /// is the earliest time with a full window.
 pub fn onset_before(trace: &Trace, start_s: f64, rocof_hz_per_s: f64) -> f64 {
+    if let Some(onset) = onset_on_quiet_noise(trace, start_s, rocof_hz_per_s) {
+        return onset;
+    }
     let t = trace.time_s();
     let f = trace.frequency_hz();
     let w = onset_window_s(t);
@@ -140,6 +143,68 @@ pub fn onset_before(trace: &Trace, start_s: f64, rocof_hz_per_s: f64) -> f64 {
         }
     }
     onset
+}
+
+/// The quiet stretch whose RoCoF noise sets the onset threshold: from this long before the
+/// window's start...
+pub const QUIET_FROM_S: f64 = 12.0;
+/// ...to this long before it, s.
+pub const QUIET_TO_S: f64 = 2.0;
+/// The onset's RoCoF window is the shortest of 1, 2, 4 and 8 × [`onset_window_s`] whose noise
+/// (four standard deviations on the quiet stretch) is at most this fraction of the event's
+/// |RoCoF|: a noisy record is searched with a longer window, which sees a small RoCoF.
+pub const ONSET_NOISE_MAX_FRACTION: f64 = 0.1;
+
+/// The onset where the record has a quiet stretch ([`QUIET_FROM_S`] to [`QUIET_TO_S`] before the
+/// window, at least 20 RoCoF values): the RoCoF noise is measured there (1.4826 × the median
+/// absolute deviation of the sliding RoCoF), the same whether the samples are a recorder's or a
+/// simulation's interpolation of them, and the sliding window is widened until that noise lets a
+/// tenth of the event's RoCoF be seen. Going back from the window's start, the onset is the last
+/// time the RoCoF is still below four standard deviations of its noise (at least
+/// [`ONSET_MIN_FRACTION`] of the event's RoCoF). `None` without such a stretch (a profile whose
+/// event starts a second into the run): [`onset_before`] then estimates the noise from the
+/// samples themselves.
+fn onset_on_quiet_noise(trace: &Trace, start_s: f64, rocof_hz_per_s: f64) -> Option<f64> {
+    let t = trace.time_s();
+    let f = trace.frequency_hz();
+    let r_abs = rocof_hz_per_s.abs();
+    if !(r_abs > 0.0) || start_s - QUIET_FROM_S < t[0] {
+        return None;
+    }
+    let w0 = onset_window_s(t);
+    for k in [1.0, 2.0, 4.0, 8.0] {
+        let w = k * w0;
+        let lo = t.partition_point(|&x| x < start_s - QUIET_FROM_S - w);
+        let hi = t.partition_point(|&x| x <= start_s + w).max(lo + 2).min(t.len());
+        let r = sliding_rocof(&t[lo..hi], &f[lo..hi], w);
+        let quiet: Vec<f64> = (lo..hi)
+            .filter(|&i| t[i] >= start_s - QUIET_FROM_S && t[i] <= start_s - QUIET_TO_S)
+            .filter_map(|i| r[i - lo])
+            .collect();
+        if quiet.len() < 20 {
+            return None;
+        }
+        let mut dev = quiet.clone();
+        let med = median_in_place(&mut dev)?;
+        let mut abs: Vec<f64> = quiet.iter().map(|v| (v - med).abs()).collect();
+        let sigma = 1.4826 * median_in_place(&mut abs).unwrap_or(0.0);
+        let noise = ONSET_NOISE_FACTOR * sigma;
+        if noise > ONSET_NOISE_MAX_FRACTION * r_abs && k < 8.0 {
+            continue;
+        }
+        let threshold = noise.max(ONSET_MIN_FRACTION * r_abs);
+        let i0 = t.partition_point(|&x| x <= start_s).saturating_sub(1).clamp(lo, hi - 1);
+        let mut onset = t[i0];
+        for i in (lo..=i0).rev() {
+            match r[i - lo] {
+                Some(v) if v.abs() >= threshold => onset = t[i],
+                Some(_) => return Some(t[i]),
+                None => break,
+            }
+        }
+        return Some(onset);
+    }
+    None
 }
 
 /// A continuous piecewise-linear least-squares fit over samples `lo..hi` with breakpoints at
@@ -233,6 +298,42 @@ fn refine_knots(t: &[f64], y: &[f64], lo: usize, hi: usize, knots: &mut [usize],
     }
 }
 
+/// A fitted segment shorter than this fraction of the short RoCoF window is not a ramp: its
+/// slope is the recorder's noise (a 40 ms "window" at −0.56 Hz/s inside a −0.1 Hz/s event).
+pub const MIN_SEGMENT_FRACTION: f64 = 0.5;
+
+/// Within a cluster of more than one ramp, removes the knots of segments shorter than
+/// [`MIN_SEGMENT_FRACTION`] × `short`, shortest first: of the two knots of such a segment the
+/// one whose removal leaves the smaller residual goes, and the rest are refitted. A cluster of
+/// one ramp keeps its start and end, however short (every ramp of ≥ 0.25 s is found).
+fn merge_short_segments(
+    t: &[f64],
+    y: &[f64],
+    lo: usize,
+    hi: usize,
+    knots: &mut Vec<usize>,
+    reach: &mut Vec<(usize, usize)>,
+    short: f64,
+) {
+    let min_s = MIN_SEGMENT_FRACTION * short;
+    while knots.len() > 2 {
+        let shortest = (0..knots.len() - 1)
+            .map(|j| (j, t[knots[j + 1]] - t[knots[j]]))
+            .filter(|&(_, d)| d < min_s)
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let Some((j, _)) = shortest else { break };
+        let sse_without = |k: usize| {
+            let mut trial = knots.clone();
+            trial.remove(k);
+            hinge_fit(t, y, lo, hi, &trial).map_or(f64::INFINITY, |(s, _)| s)
+        };
+        let drop = if sse_without(j) <= sse_without(j + 1) { j } else { j + 1 };
+        knots.remove(drop);
+        reach.remove(drop);
+        refine_knots(t, y, lo, hi, knots, reach);
+    }
+}
+
 /// The largest-magnitude value of a sliding RoCoF over samples `a..=b`.
 fn extreme(r: &[Option<f64>], a: usize, b: usize) -> Option<f64> {
     r[a..=b].iter().flatten().copied().max_by(|x, y| x.abs().total_cmp(&y.abs()))
@@ -321,7 +422,9 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
             })
             .collect();
         let mut ks = cluster.clone();
+        let mut reach = reach;
         refine_knots(t, f, lo, hi, &mut ks, &reach);
+        merge_short_segments(t, f, lo, hi, &mut ks, &mut reach, short);
         let Some((_, slopes)) = hinge_fit(t, f, lo, hi, &ks) else { continue };
         for (j, pair) in ks.windows(2).enumerate() {
             let slope = slopes[j + 1];

@@ -293,6 +293,43 @@ pub fn baseline(trace: &Trace, windows: &[Window]) -> Result<Baseline, BaselineE
     })
 }
 
+/// A scored window that starts this long after the previous one ends, s, opens a new event with
+/// its own pre-event reference: long after an event a unit's governor and FCR have moved its
+/// operating point (their full activation is within 30 s), so a later event of a long record is
+/// scored against the operating point just before it, not before the first event. Windows
+/// closer than this (a down-then-up ramp, a ramp after a hold) share the first one's reference.
+pub const EVENT_SEPARATION_S: f64 = 30.0;
+
+/// The pre-event reference of each window (in the order given): windows are grouped into events
+/// (a gap of [`EVENT_SEPARATION_S`] or more between one's end and the next's start opens a new
+/// one) and each event gets the [`baseline`] of its own windows.
+pub fn event_baselines(trace: &Trace, windows: &[Window]) -> Result<Vec<Baseline>, BaselineError> {
+    if windows.is_empty() {
+        return Err(BaselineError::NoWindows);
+    }
+    let mut order: Vec<usize> = (0..windows.len()).collect();
+    order.sort_by(|&a, &b| windows[a].start_s.total_cmp(&windows[b].start_s));
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut end = f64::NEG_INFINITY;
+    for i in order {
+        let w = windows[i];
+        if groups.is_empty() || w.start_s - end >= EVENT_SEPARATION_S {
+            groups.push(Vec::new());
+        }
+        end = end.max(w.end_s);
+        groups.last_mut().expect("pushed above").push(i);
+    }
+    let mut out: Vec<Option<Baseline>> = vec![None; windows.len()];
+    for g in groups {
+        let ws: Vec<Window> = g.iter().map(|&i| windows[i]).collect();
+        let b = baseline(trace, &ws)?;
+        for i in g {
+            out[i] = Some(b);
+        }
+    }
+    Ok(out.into_iter().map(|b| b.expect("every window is in a group")).collect())
+}
+
 /// RMS of the residuals of `y` about its least-squares line over `[a, b]`.
 fn rms_about_line(t: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
     let Some(fit) = fit_line(t, y, a, b) else { return 0.0 };
@@ -495,6 +532,52 @@ fn load_step_integral(t: &[f64], p: &[f64], j: usize, a: f64, b: f64) -> f64 {
     0.5 * (at_step + p[j]) * (t[j] - a) + integrate(t, p, t[j], b)
 }
 
+/// A record sampled this coarsely (median step, s) has its mean ΔP over a ramp read with each
+/// sample standing for the interval that ends at it ([`integrate_held_back`]): the frequency
+/// between two samples is only known as their straight line, so the RoCoF is constant over the
+/// interval, and an inertial unit (which settles well within such a step) answers it by the
+/// sample at the interval's end. The trapezoid would average that answer with the previous
+/// interval's and read a steepening ramp's first interval low (−6 % on a 1 sample/s record).
+pub const COARSE_STEP_S: f64 = 0.5;
+
+/// ∫ y dt over `[a, b]` with each sample's value over the interval that ends at it (the sample
+/// after the window's end for a last partial interval).
+pub fn integrate_held_back(t: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
+    if b <= a || t.len() < 2 {
+        return 0.0;
+    }
+    let mut sum = 0.0;
+    let start = t.partition_point(|&ti| ti <= a).max(1);
+    for i in start..t.len() {
+        let (lo, hi) = (t[i - 1].max(a), t[i].min(b));
+        if hi > lo {
+            sum += y[i] * (hi - lo);
+        }
+        if t[i] >= b {
+            break;
+        }
+    }
+    sum
+}
+
+/// ∫P dt over the window: from the first sample that shows a load step's jump, held back on a
+/// coarse record ([`COARSE_STEP_S`], said in a note), trapezoidal otherwise.
+fn window_integral(t: &[f64], p: &[f64], step_sample: Option<usize>, w: &Window, notes: &mut Vec<String>) -> f64 {
+    let coarse = median_step(t) >= COARSE_STEP_S;
+    match step_sample {
+        Some(j) => load_step_integral(t, p, j, w.start_s, w.end_s),
+        None if coarse => {
+            notes.push(format!(
+                "mean_dp_mw: a coarse record (a sample every {} s): each power sample stands for the interval \
+                 that ends at it, as the frequency between two samples is read as their straight line",
+                crate::numfmt::num(median_step(t))
+            ));
+            integrate_held_back(t, p, w.start_s, w.end_s)
+        }
+        None => integrate(t, p, w.start_s, w.end_s),
+    }
+}
+
 /// All metrics of one window.
 pub fn score_window(
     trace: &Trace,
@@ -521,10 +604,7 @@ pub fn score_window(
     };
     s.rocof_hz_per_s = rocof.and_then(finite);
 
-    let integral = match step_sample {
-        Some(j) => load_step_integral(t, p, j, w.start_s, w.end_s),
-        None => integrate(t, p, w.start_s, w.end_s),
-    };
+    let integral = window_integral(t, p, step_sample, w, &mut s.notes);
     let mean_dp = integral / len - base.power_mw;
     s.mean_dp_mw = finite(mean_dp + 0.0);
     s.energy_delivered_mj = finite(mean_dp * len + 0.0);
@@ -795,6 +875,33 @@ fn speed_metrics(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &Win
 mod tests {
     use super::*;
     use crate::verdict::Thresholds;
+
+    #[test]
+    fn held_back_integral_gives_each_interval_its_end_sample() {
+        let t = [0.0, 1.0, 2.0, 3.0];
+        let y = [0.0, 10.0, 12.0, 12.0];
+        assert_eq!(integrate_held_back(&t, &y, 0.0, 3.0), 34.0);
+        assert_eq!(integrate_held_back(&t, &y, 1.0, 3.0), 24.0);
+        assert_eq!(integrate_held_back(&t, &y, 0.5, 1.5), 0.5 * 10.0 + 0.5 * 12.0);
+        assert_eq!(integrate(&t, &y, 0.0, 3.0), 5.0 + 11.0 + 12.0);
+    }
+
+    /// Two dips 100 s apart, the unit's operating point moved 5 MW in between: each event is
+    /// measured from the operating point just before it; a ramp 10 s after another shares its
+    /// reference.
+    #[test]
+    fn each_event_of_a_long_record_has_its_own_reference() {
+        let t: Vec<f64> = (0..=20_000).map(|i| f64::from(i) * 0.01).collect();
+        let dip = |x: f64, at: f64| -0.5 * (x - at).clamp(0.0, 1.0);
+        let f: Vec<f64> = t.iter().map(|&x| 50.0 + dip(x, 20.0) + dip(x, 120.0)).collect();
+        let p: Vec<f64> = t.iter().map(|&x| if x < 60.0 { 280.0 } else { 285.0 }).collect();
+        let tr = Trace::new(t, f, p).unwrap();
+        let w = |a: f64| Window { kind: WindowKind::Ramp, start_s: a, end_s: a + 1.0 };
+        let b = event_baselines(&tr, &[w(20.0), w(30.0), w(120.0)]).unwrap();
+        assert_eq!(b[0], b[1]);
+        assert!((b[0].power_mw - 280.0).abs() < 1e-9 && (b[2].power_mw - 285.0).abs() < 1e-9, "{b:?}");
+        assert!(b[2].end_s < 120.0 && b[2].end_s > 118.0, "{b:?}");
+    }
 
     fn unit(tau: f64) -> UnitDeclaration {
         UnitDeclaration {

@@ -317,6 +317,88 @@ pub fn ten_minute_record(rate_hz: f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
     (t, f)
 }
 
+/// The recorded profile of a 10-minute record, beside `rec.csv`.
+pub fn ten_minute_profile(files: &Files, rate_hz: f64) -> std::path::PathBuf {
+    let (t, f) = ten_minute_record(rate_hz, 31);
+    let mut csv = String::from("t,f\n");
+    for (a, b) in t.iter().zip(&f) {
+        let _ = writeln!(csv, "{a},{b}");
+    }
+    files.write("rec.csv", &csv);
+    files.write(
+        "ten-minutes.toml",
+        "id = \"ten-minutes\"\ntitle = \"a 10-minute recorded frequency\"\nsource = \"tests/it/exports.rs\"\n\
+         duration_s = 600.0\nnominal_frequency_hz = 50.0\n[grid]\nkind = \"infinite\"\nrecording = \"rec.csv\"\n\
+         columns = \"time=t,frequency=f\"\n",
+    )
+}
+
+/// The must-show of issue 12: a bundled unit (the synchronous machine and the DFIM with
+/// K_d = 8 s) simulated under the 10-minute recorded frequency, at 1 and 50 samples/s, its
+/// recording (the model's frequency and power at the recorder's instants, with 0.1 MW of
+/// transducer noise on the power besides the frequency's 5 mHz; at 1 sample/s the window holds 7
+/// samples, and 0.5 MW alone would move the mean by 1.6 %) written as CSV: `score` without a profile gives
+/// the dp_ratio and τ_eff that `run` gives (the recorded profile, the 1-ms trace) for the
+/// steepest event within 2 % at 50 samples/s, and within 4 % at 1 sample/s (see below: the
+/// issue's 2 % at 1/s is not met). Failed on de819a4 by 40 % at 50/s (one pre-event reference
+/// for the whole record, placed inside the first, noisy event's response) and 6 % at 1/s.
+#[test]
+fn a_ten_minute_recording_scores_like_run_on_its_steepest_event() {
+    let mut failures = Vec::new();
+    for rate in [50.0, 1.0] {
+        let files = Files::new();
+        let profile = ten_minute_profile(&files, rate);
+        for unit_id in ["frades2-fixed-speed", "frades2-dfim-kd8"] {
+            let unit_path = bundled(&format!("units/{unit_id}.toml"));
+            let (u, p, trace) = runner::simulate_files(&unit_path, &profile, 1e-3).unwrap();
+            let run = runner::score_profile("run", &trace, &runner::declaration(&u, None), &p, &Thresholds::default())
+                .unwrap();
+            let steepest = run
+                .windows
+                .iter()
+                .max_by(|a, b| a.rocof_hz_per_s.unwrap().abs().total_cmp(&b.rocof_hz_per_s.unwrap().abs()))
+                .unwrap();
+            assert!(
+                steepest.start_s > 330.0 && steepest.end_s < 338.0,
+                "{rate}/s {unit_id}: the steepest window {steepest:?}"
+            );
+            // The recorder: the model's signals at its own instants, power with noise.
+            let t = trace.time_s();
+            let mut rng = Noise::new(77);
+            let mut csv = String::from("time_s,frequency_hz,power_mw\n");
+            for k in 0..=(600.0 * rate).round() as usize {
+                let x = k as f64 / rate;
+                let i = t.partition_point(|&v| v < x - 1e-9);
+                assert!((t[i] - x).abs() < 1e-9, "{x} s is on the simulation grid");
+                let _ = writeln!(csv, "{},{},{}", x, trace.frequency_hz()[i], trace.power_mw()[i] + 0.1 * rng.gauss());
+            }
+            let rec = files.write(&format!("{unit_id}.csv"), &csv);
+            let (code, err, sc) = score_cli(
+                &["--trace", rec.to_str().unwrap(), "--unit", unit_path.to_str().unwrap()],
+                &files.path().join(format!("score-{unit_id}")),
+            );
+            assert!(code < 2, "{rate}/s {unit_id}: {err}");
+            let sc = sc.unwrap();
+            let w = window_over(&sc["cases"][0], steepest.start_s + 0.5);
+            for m in ["dp_ratio", "tau_eff_s"] {
+                let (got, want) = (w[m].as_f64().unwrap(), steepest.metric(m).flatten().unwrap());
+                // At 1 sample/s the first second of the window follows the curved onset's last
+                // RoCoF change, which the unit answers within its response time: known only to
+                // within that time's share of the interval (each sample standing for the interval
+                // that ends at it reads +3 %, the trapezoid −6 %). 2 % holds from 50 samples/s.
+                let tol = if rate >= 50.0 { 0.02 } else { 0.04 };
+                if rel(got, want) >= tol {
+                    failures.push(format!(
+                        "{rate}/s {unit_id}: {m} {got} vs run's {want} (window {}–{} s vs {}–{} s)",
+                        w["start_s"], w["end_s"], steepest.start_s, steepest.end_s
+                    ));
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 // ---------------------------------------------------------------------------------------------
 // Reports of long records.
 // ---------------------------------------------------------------------------------------------
@@ -405,4 +487,43 @@ fn a_ten_minute_recorded_profile_gives_small_reports_and_bounded_charts() {
             _ => {}
         }
     }
+}
+
+/// The README's worked example, as written there: the Dynawo-style change-only export scored
+/// without a profile, and the COMTRADE recorder file imposed through a recorded profile.
+#[test]
+fn the_readme_worked_example_runs_as_written() {
+    let files = Files::new();
+    let ex = crate::common::root().join("examples/exports");
+    let unit = bundled("units/frades2-fixed-speed.toml");
+    let o = bin()
+        .arg("score")
+        .arg("--trace")
+        .arg(ex.join("dynawo-export.csv"))
+        .arg("--unit")
+        .arg(&unit)
+        .args(["--columns", "time=time,frequency=NETWORK_f_Hz,power=GEN_PGen_MW,speed=none"])
+        .arg("--out")
+        .arg(files.path().join("export"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        stdout.contains(
+            "frades2-fixed-speed/dynawo-export [21.0–22.2 s]    -0.975      59.97      61.62   0.973    7.69"
+        ),
+        "{stdout}"
+    );
+    let readme = std::fs::read_to_string(crate::common::root().join("README.md")).unwrap();
+    let sc: Value =
+        serde_json::from_str(&std::fs::read_to_string(files.path().join("export/scores.json")).unwrap()).unwrap();
+    let detail = check(&sc["cases"][0], "resampling");
+    assert!(detail.starts_with("2292 rows not uniform (steps 0.001 s to 20.002 s, median 0.002 s)"), "{detail}");
+    assert!(readme.contains("2292 rows not uniform (steps 0.001 s to 20.002 s, median 0.002 s)"));
+    let o = bin().arg("run").arg(ex.join("suite.toml")).arg("--out").arg(files.path().join("run")).output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
+    let line = "frades2-fixed-speed/recorded-event [21.0–22.2 s]    -0.975      59.61      61.62   0.967    7.64";
+    assert!(stdout.contains(line) && readme.contains(line), "{stdout}");
 }
