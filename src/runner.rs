@@ -511,6 +511,16 @@ pub fn score_recording(req: &ScoreRequest) -> Result<SuiteRun> {
     let mut checks = imported.checks;
     let pre_event = score.pre_event.map(|b| (b.start_s, b.end_s));
     checks.extend(quality::assess(&trace, &windows, pre_event, &declared_limits(&unit), &imported.locator));
+    // On a resampled record the gaps check sees the uniform grid; the record's own gaps (held or
+    // interpolated) are in the `resampling` check.
+    if checks.iter().any(|c| c.check == "resampling") {
+        if let Some(g) =
+            checks.iter_mut().find(|c| c.check == "gaps" && c.status == inertia_metrics::QualityStatus::Pass)
+        {
+            g.detail =
+                "none on the uniform grid the record was put on; the record's own gaps are in `resampling`".into();
+        }
+    }
     if let Some(p) = &profile {
         annotate_load_steps(&mut score, p);
     }

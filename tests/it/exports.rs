@@ -156,6 +156,7 @@ fn a_change_only_export_scores_like_the_full_trace() {
                 if resample.is_some() { "by --resample onto a uniform 0.001 s grid" } else { "by the default rule" };
             assert!(detail.contains("not uniform") && detail.contains(grid), "{detail}");
             assert!(detail.contains("2 gap(s) longer than 100 × the median step held"), "{detail}");
+            assert!(check(case, "gaps").contains("the record's own gaps are in `resampling`"));
             // The steady state held from the first row is a valid pre-event reference.
             let pre = check(case, "pre-event samples");
             assert!(!pre.starts_with("only"), "{pre}");
