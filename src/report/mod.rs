@@ -70,8 +70,10 @@ pub fn write_run(run: &SuiteRun, out: &Path, formats: Formats) -> Result<PathBuf
         }
         let dir = staged.subdir(Path::new(&case.score.id))?;
         if formats.csv {
-            // The runner keeps a case's trace at `trace_interval_s` already: every row is written.
-            write_atomic(&dir.join(TRACE_FILE), &csv::to_bytes(&case.trace, 1))?;
+            // The runner keeps a suite case's trace at `trace_interval_s` already; without one, a
+            // long trace (a recording, a long run) is thinned to `csv::MAX_TRACE_CELLS` numbers.
+            let stride = if run.trace_interval_s.is_some() { 1 } else { csv::trace_stride(&case.trace, None, None) };
+            write_atomic(&dir.join(TRACE_FILE), &csv::to_bytes(&case.trace, stride))?;
         }
         if formats.png || formats.html {
             let path = dir.join(RESPONSE_PNG);
