@@ -683,6 +683,26 @@ fn recording_windows(
     Ok((w, ev, "detected".to_owned()))
 }
 
+/// The profile a recording follows, loaded, with its files among the inputs; refused when it is
+/// for another nominal frequency than the unit's.
+fn recording_profile(
+    path: &Path,
+    unit: &UnitFile,
+    unit_path: &Path,
+    inputs: &mut Vec<InputFile>,
+) -> Result<ProfileFile> {
+    let (p, sources) = load_profile(path)?;
+    add_profile_inputs(inputs, &sources);
+    if let Some(reason) = crate::config::frequency_mismatch(unit, &p) {
+        return Err(Error::Invalid {
+            path: path.to_owned(),
+            kind: "profile",
+            problems: vec![Problem::new("nominal_frequency_hz", format!("{reason} (`{}`)", unit_path.display()))],
+        });
+    }
+    Ok(p)
+}
+
 /// Imports a measured (or externally simulated) trace, checks its quality, takes the profile's
 /// windows or detects its events, and scores it as `run` scores a simulation: a one-case run.
 pub fn score_recording(req: &ScoreRequest) -> Result<SuiteRun> {
@@ -691,25 +711,9 @@ pub fn score_recording(req: &ScoreRequest) -> Result<SuiteRun> {
     SuiteRun::add_input(&mut inputs, "unit", &req.unit_path, &sha);
     let decl = declaration(&unit, req.required_tau_s);
     let profile = match &req.profile_path {
-        Some(path) => {
-            let (p, sources) = load_profile(path)?;
-            add_profile_inputs(&mut inputs, &sources);
-            Some(p)
-        }
+        Some(path) => Some(recording_profile(path, &unit, &req.unit_path, &mut inputs)?),
         None => None,
     };
-    if let (Some(p), Some(path)) = (&profile, &req.profile_path) {
-        if let Some(reason) = crate::config::frequency_mismatch(&unit, p) {
-            return Err(Error::Invalid {
-                path: path.clone(),
-                kind: "profile",
-                problems: vec![Problem::new(
-                    "nominal_frequency_hz",
-                    format!("{reason} (`{}`)", req.unit_path.display()),
-                )],
-            });
-        }
-    }
     let bases = Bases {
         nominal_frequency_hz: unit.nominal_frequency_hz,
         rated_power_mw: unit.rated_power_mw,
