@@ -12,6 +12,8 @@ use crate::report;
 use crate::runner::{self, ScoreRequest};
 use crate::sweep;
 use inertia_metrics::predict::{predict, PredictionInput};
+use std::ffi::OsString;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Exit status of a command that ran (errors are always 2).
@@ -56,6 +58,73 @@ impl Progress for NoProgress {
     fn finish(&self) {}
 }
 
+/// The command line run in process, as the binary runs it: `args` (the first is the program
+/// name) parsed, the command run, its output written to `stdout` and an error as one `error:`
+/// line to `stderr`; returns the exit code (0, 1 or 2, as `main.rs` documents them). For a host
+/// that embeds the tool, such as the Python package's `inertia-score` command; the binary itself
+/// also draws a progress bar on a terminal, and clap's colours there.
+pub fn main_with_args<I, T>(args: I, stdout: &mut dyn Write, stderr: &mut dyn Write) -> u8
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    use clap::Parser as _;
+    let error = |stderr: &mut dyn Write, msg: &str| {
+        let _ = writeln!(stderr, "error: {msg}");
+    };
+    let cli = match crate::cli::Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let text = e.render().to_string();
+            if e.use_stderr() {
+                let _ = stderr.write_all(text.as_bytes()).and_then(|()| stderr.flush());
+                return 2;
+            }
+            // --help and --version go to stdout.
+            return match write_output(stdout, text.as_bytes()) {
+                Ok(()) => 0,
+                Err(err) => {
+                    error(stderr, &format!("cannot write to standard output: {err}"));
+                    2
+                }
+            };
+        }
+    };
+    cli.limits().set();
+    match execute(cli.command, &NoProgress) {
+        Ok(outcome) => {
+            if let Err(e) = write_output(stdout, &outcome.stdout) {
+                let reached = match outcome.status {
+                    Status::Pass => "0, every verdict passed or there were none",
+                    Status::Fail => "1, some verdict failed",
+                };
+                error(
+                    stderr,
+                    &format!(
+                        "cannot write to standard output: {e} (the command had finished with status {reached}; any \
+                         files it wrote are complete)"
+                    ),
+                );
+                return 2;
+            }
+            outcome.status as u8
+        }
+        Err(err) => {
+            error(stderr, &err.to_string());
+            2
+        }
+    }
+}
+
+/// Writes a command's output; `Err` only for a failure that loses output (not a closed pipe,
+/// which is the reader's choice).
+fn write_output(out: &mut dyn Write, bytes: &[u8]) -> std::io::Result<()> {
+    match out.write_all(bytes).and_then(|()| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => other,
+    }
+}
+
 /// Runs a parsed command.
 pub fn execute(cmd: Command, progress: &dyn Progress) -> Result<Outcome> {
     match cmd {
@@ -82,7 +151,7 @@ pub fn execute(cmd: Command, progress: &dyn Progress) -> Result<Outcome> {
             Ok(Outcome::text(text, Status::Pass))
         }
         Command::Simulate { unit, profile, out, step } => {
-            SolverSection::check_step(step).map_err(|reason| Error::Usage(format!("--step: {reason}")))?;
+            check_step_flag(step)?;
             // `-` is standard output; a file target is checked before the work, not after it.
             let out = out.filter(|p| p.as_path() != Path::new("-"));
             if let Some(path) = &out {
@@ -186,8 +255,13 @@ fn check_cmd(
     Ok(Outcome::text(stdout, status))
 }
 
+/// `--step` of `simulate` (and of a host's `simulate`): the step's range, checked before any work.
+pub fn check_step_flag(step_s: f64) -> Result<()> {
+    SolverSection::check_step(step_s).map_err(|reason| Error::Usage(format!("--step: {reason}")))
+}
+
 /// `--format` as report flags; none given means all.
-fn formats(selected: &[ReportFormat]) -> report::Formats {
+pub fn formats(selected: &[ReportFormat]) -> report::Formats {
     if selected.is_empty() {
         return report::Formats::ALL;
     }
@@ -214,8 +288,9 @@ fn write_creating_folders(path: &Path, text: &str) -> Result<()> {
     report::write_file(path, text.as_bytes())
 }
 
-/// `score`'s flags as a request.
-fn score_request(a: &ScoreArgs) -> Result<ScoreRequest> {
+/// `score`'s flags as a request, checked as the command checks them (a host that scores a trace
+/// fills [`ScoreArgs`] and gets the command's messages).
+pub fn score_request(a: &ScoreArgs) -> Result<ScoreRequest> {
     if let Some(pu) = a.min_rocof_pu.filter(|pu| !(pu.is_finite() && *pu > 0.0)) {
         return Err(Error::Usage(format!("--min-rocof-pu: must be a positive number, got {pu}")));
     }

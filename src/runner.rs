@@ -431,6 +431,17 @@ fn recording_windows(
 /// Imports a measured (or externally simulated) trace, checks its quality, takes the profile's
 /// windows or detects its events, and scores it as `run` scores a simulation: a one-case run.
 pub fn score_recording(req: &ScoreRequest) -> Result<SuiteRun> {
+    score_with(req, |bases| import::import(&req.trace_path, &req.import, bases))
+}
+
+/// As [`score_recording`], on a CSV trace already in memory (a host's table written as CSV):
+/// scored exactly as the same bytes in a file named `req.trace_path`, which names them in
+/// messages and in the scorecard.
+pub fn score_recording_csv(req: &ScoreRequest, csv: &[u8]) -> Result<SuiteRun> {
+    score_with(req, |bases| import::import_csv_bytes(&req.trace_path, csv, &req.import, bases))
+}
+
+fn score_with(req: &ScoreRequest, read: impl FnOnce(&Bases) -> Result<import::Imported>) -> Result<SuiteRun> {
     let mut inputs: Vec<InputFile> = Vec::new();
     let (unit, sha) = load_hashed::<UnitFile>(&req.unit_path)?;
     SuiteRun::add_input(&mut inputs, "unit", &req.unit_path, &sha);
@@ -461,7 +472,7 @@ pub fn score_recording(req: &ScoreRequest) -> Result<SuiteRun> {
         // A converter has no rotor: a speed column in its record fails the range check (0 rpm base).
         rated_speed_rpm: unit.speed_base_rpm().unwrap_or(0.0),
     };
-    let imported = import::import(&req.trace_path, &req.import, &bases)?;
+    let imported = read(&bases)?;
     for (path, sha) in &imported.sources {
         SuiteRun::add_input(&mut inputs, "trace", path, sha);
     }

@@ -152,6 +152,21 @@ impl Trace {
         cols.extend(self.channels.iter().map(|c| c.values.as_slice()));
         cols
     }
+
+    /// The columns, named, in the order of [`Trace::column_names`], moved out of the trace (no
+    /// copy): for a host that hands them on, e.g. as numpy arrays.
+    pub fn into_columns(self) -> Vec<(String, Vec<f64>)> {
+        let mut cols = vec![
+            (ch::TIME_S.to_owned(), self.time_s),
+            (ch::FREQUENCY_HZ.to_owned(), self.frequency_hz),
+            (ch::POWER_MW.to_owned(), self.power_mw),
+        ];
+        if let Some(s) = self.speed_rpm {
+            cols.push((ch::SPEED_RPM.to_owned(), s));
+        }
+        cols.extend(self.channels.into_iter().map(|c| (c.name, c.values)));
+        cols
+    }
 }
 
 #[cfg(test)]
@@ -182,5 +197,9 @@ mod tests {
             .unwrap();
         assert_eq!(tr.column_names(), ["time_s", "frequency_hz", "power_mw", "speed_rpm", "mech_power_mw"]);
         assert_eq!(tr.columns().len(), 5);
+        let moved = tr.clone().into_columns();
+        let names: Vec<&str> = moved.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, tr.column_names());
+        assert!(moved.iter().zip(tr.columns()).all(|((_, v), c)| v.as_slice() == c));
     }
 }

@@ -92,8 +92,19 @@ fn layout(path: &Path, reader: &mut ::csv::Reader<&[u8]>, opts: &ImportOptions) 
 pub fn read(path: &Path, opts: &ImportOptions, bases: &Bases) -> Result<(Columns, String, Vec<QualityCheck>)> {
     let limit = crate::config::Limits::current().max_memory_bytes;
     let bytes = crate::config::read_bounded(path, limit, "a trace file", " (raise it with --max-memory-mb)")?;
-    let sources = vec![(path.to_owned(), format!("{:x}", sha2::Sha256::digest(&bytes)))];
-    let text = std::str::from_utf8(&bytes)
+    read_bytes(path, &bytes, opts, bases)
+}
+
+/// As [`read`], on the bytes of a CSV trace already in memory; `path` names them in messages and
+/// in the provenance (a host's in-memory table, scored exactly as the same bytes in a file).
+pub fn read_bytes(
+    path: &Path,
+    bytes: &[u8],
+    opts: &ImportOptions,
+    bases: &Bases,
+) -> Result<(Columns, String, Vec<QualityCheck>)> {
+    let sources = vec![(path.to_owned(), format!("{:x}", sha2::Sha256::digest(bytes)))];
+    let text = std::str::from_utf8(bytes)
         .map_err(|e| parse_error(path, format!("not UTF-8 text (byte {})", e.valid_up_to())))?;
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let header_line = text.lines().find(|l| !l.trim().is_empty() && !l.starts_with('#')).unwrap_or("");

@@ -366,6 +366,21 @@ impl Format {
     }
 }
 
+/// A CSV trace already in memory, read and checked as [`import`] reads the same bytes from a
+/// file named `path` (which names them in messages and the provenance).
+pub fn import_csv_bytes(path: &Path, bytes: &[u8], opts: &ImportOptions, bases: &Bases) -> Result<Imported> {
+    if opts.three_phase.is_some() {
+        return Err(Error::Usage(format!(
+            "--three-phase: `{}` is not a COMTRADE .cfg; three-phase waveforms are read from COMTRADE recordings",
+            path.display()
+        )));
+    }
+    let (columns, format, mut checks) = csv::read_bytes(path, bytes, opts, bases)?;
+    let (trace, mut more) = quality::check_columns(columns.clone(), bases)?;
+    checks.append(&mut more);
+    Ok(Imported { trace, format, locator: columns.locator, checks, sources: columns.sources, undefined: Vec::new() })
+}
+
 /// Reads a trace file of either format and runs the fatal data checks.
 pub fn import(path: &Path, opts: &ImportOptions, bases: &Bases) -> Result<Imported> {
     let mut undefined = Vec::new();

@@ -284,6 +284,19 @@ struct IndexPage<'a> {
     sources: Vec<(String, String)>,
 }
 
+/// The suite summary matrix alone (verdict banner and unit × profile table), from the suite
+/// page's own template part, with its few styles scoped to it: for a notebook's rich display.
+#[derive(Template)]
+#[template(path = "matrix-fragment.html", config = "src/report/askama.toml")]
+struct MatrixFragment<'a> {
+    title: &'a str,
+    suite_id: &'a str,
+    pass: bool,
+    failed_cases: usize,
+    matrix: Matrix,
+    cases: Vec<CaseRow>,
+}
+
 /// Facts about the case's unit and profile, as (label, value).
 type Facts = Vec<(String, String)>;
 
@@ -313,10 +326,8 @@ pub fn case_href(case: &CaseRun) -> String {
     format!("{}/{}", case.score.id, super::PAGE_FILE)
 }
 
-/// The suite page.
-pub fn index_page(run: &SuiteRun, linearity_svg: &str, tau_svg: &str, prov: &Provenance) -> String {
-    let cases: Vec<CaseRow> = run
-        .cases
+fn case_rows(run: &SuiteRun) -> Vec<CaseRow> {
+    run.cases
         .iter()
         .map(|c| CaseRow {
             id: c.score.id.clone(),
@@ -327,7 +338,29 @@ pub fn index_page(run: &SuiteRun, linearity_svg: &str, tau_svg: &str, prov: &Pro
             checks: c.score.verdicts.len(),
             failed: c.score.verdicts.iter().filter(|v| !v.pass).count(),
         })
-        .collect();
+        .collect()
+}
+
+/// The suite summary matrix as an HTML fragment (no page around it): the suite page's verdict
+/// banner and unit × profile table, rendered from the same template part. Links point to the
+/// case pages of a report folder written from the same run.
+pub fn summary_matrix(run: &SuiteRun) -> String {
+    let cases = case_rows(run);
+    MatrixFragment {
+        title: &run.title,
+        suite_id: &run.id,
+        pass: run.scorecard.pass,
+        failed_cases: run.cases.iter().filter(|c| !c.score.pass).count(),
+        matrix: matrix(&cases, run),
+        cases,
+    }
+    .render()
+    .expect("rendering a template into a String cannot fail")
+}
+
+/// The suite page.
+pub fn index_page(run: &SuiteRun, linearity_svg: &str, tau_svg: &str, prov: &Provenance) -> String {
+    let cases = case_rows(run);
     let verdicts: Vec<VerdictRow> =
         run.cases.iter().flat_map(|c| c.score.verdicts.iter().map(|v| verdict_row(c, v, case_href(c)))).collect();
     let key_headers = KEY_METRICS

@@ -8,6 +8,7 @@ mod check;
 mod cli;
 mod common;
 mod dfim;
+mod embed;
 mod fixed_speed;
 mod harness;
 mod import;
