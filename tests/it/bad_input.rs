@@ -2,14 +2,42 @@
 //! time with exit 2 and one message naming the file and the key that is wrong, numbers in a few
 //! digits. Most are reproducers of ../shared/reliability (a mutation run and ~700 hand-made
 //! inputs), written out here so the test needs no shared folder.
+//!
+//! This list is also the Python package's: with `INERTIA_SCORE_RECORD_BAD_INPUTS=DIR` every
+//! refused input is written to a folder of DIR ([`record`]), and python/tests raises the same
+//! message from the API on each (`.ci/run` does both).
 
 use crate::common::{bundled, Files};
 use assert_cmd::Command;
+
+/// With `INERTIA_SCORE_RECORD_BAD_INPUTS=DIR`, a refused input (exit 2) is also written to its
+/// own folder of DIR: the files of the folder it ran in, `args.json` (the arguments) and
+/// `stderr.txt` (the message), for the Python package's test of the same inputs.
+fn record(dir: &std::path::Path, args: &[&str], code: Option<i32>, stderr: &str) {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static SEEN: AtomicUsize = AtomicUsize::new(0);
+    let Some(root) = std::env::var_os("INERTIA_SCORE_RECORD_BAD_INPUTS") else { return };
+    if code != Some(2) {
+        return;
+    }
+    let test = std::thread::current().name().unwrap_or("test").replace("::", "-");
+    let case = std::path::Path::new(&root).join(format!("{test}-{:03}", SEEN.fetch_add(1, Ordering::Relaxed)));
+    std::fs::create_dir_all(&case).unwrap();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let entry = entry.unwrap();
+        if entry.file_type().unwrap().is_file() {
+            std::fs::copy(entry.path(), case.join(entry.file_name())).unwrap();
+        }
+    }
+    std::fs::write(case.join("args.json"), serde_json::to_string(args).unwrap()).unwrap();
+    std::fs::write(case.join("stderr.txt"), stderr).unwrap();
+}
 
 /// Runs the binary inside `dir` (so messages hold relative paths) and returns (exit, stderr).
 fn run_in(dir: &std::path::Path, args: &[&str]) -> (i32, String) {
     let out = Command::cargo_bin("inertia-score").unwrap().current_dir(dir).args(args).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    record(dir, args, out.status.code(), &err);
     assert!(!err.contains("panicked") && !err.contains("memory allocation"), "{err}");
     // No number in a message is printed in full (1e308 used to take 309 digits).
     let longest = err.split(|c: char| !c.is_ascii_digit()).map(str::len).max().unwrap_or(0);
@@ -388,15 +416,13 @@ fn measured_samples_far_outside_the_unit_are_fatal_naming_the_line() {
     ] {
         tmp.write("r.cfg", &format!("st,dev,1999\n{counts}\n"));
         tmp.write("r.dat", "");
-        let out = Command::cargo_bin("inertia-score")
-            .unwrap()
-            .current_dir(tmp.path())
-            .args(["score", "--trace", "r.cfg", "--unit", unit, "--out", "o"])
-            .output()
-            .unwrap();
+        let args = ["score", "--trace", "r.cfg", "--unit", unit, "--out", "o"];
+        let out = Command::cargo_bin("inertia-score").unwrap().current_dir(tmp.path()).args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        record(tmp.path(), &args, out.status.code(), &err);
         assert_eq!(out.status.code(), Some(2));
         // Counts are the file's own digits, quoted back: the digit rule of `run_in` does not apply.
-        assert_eq!(String::from_utf8_lossy(&out.stderr).trim_end(), expected);
+        assert_eq!(err.trim_end(), expected);
     }
 }
 
