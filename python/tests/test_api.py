@@ -32,7 +32,7 @@ ON_CI = os.environ.get("CI") == "true"
 
 
 def command() -> str:
-    exe = os.environ.get("INERTIA_SCORE_BIN") or shutil.which("inertia-score")
+    exe = os.environ.get("INERTIA_SCORE_BIN") or shutil.which("inertia-score", path=os.path.dirname(sys.executable))
     assert exe, "no inertia-score command: set INERTIA_SCORE_BIN or install the wheel"
     return exe
 
