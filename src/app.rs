@@ -358,18 +358,13 @@ fn phasor_options(p: &crate::cli::PhasorArgs, nominal_hz: Option<f64>) -> Result
     })
 }
 
-/// `validate`: replay, compare, reconcile (and calibrate); the report folder and its summary.
-fn validate_cmd(a: &crate::cli::ValidateArgs) -> Result<Outcome> {
+/// `validate`'s flags as the request the library takes (also what an embedding host calls).
+pub fn validate_request(a: &crate::cli::ValidateArgs) -> Result<crate::validate::ValidateRequest> {
     use crate::validate;
     if let Some(pu) = a.min_rocof_pu.filter(|pu| !(pu.is_finite() && *pu > 0.0)) {
         return Err(Error::Usage(format!("--min-rocof-pu: must be a positive number, got {pu}")));
     }
-    let stem = a.recording.file_stem().map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
-    let stem: String =
-        stem.chars().map(|c| if c.is_ascii_alphanumeric() || matches!(c, '-' | '_') { c } else { '_' }).collect();
-    let out = a.out.clone().unwrap_or_else(|| Path::new("reports").join(format!("validate-{stem}")));
-    report::write::check_report_target(&out, validate::VALIDATION_FILE)?;
-    let req = validate::ValidateRequest {
+    Ok(validate::ValidateRequest {
         unit_path: a.unit.clone(),
         recording_path: a.recording.clone(),
         import: ImportOptions {
@@ -381,7 +376,21 @@ fn validate_cmd(a: &crate::cli::ValidateArgs) -> Result<Outcome> {
         step_s: a.step,
         fit: a.fit.iter().map(|k| k.trim().to_owned()).filter(|k| !k.is_empty()).collect(),
         min_rocof_pu_per_s: a.min_rocof_pu,
-    };
+    })
+}
+
+/// `validate`: replay, compare, reconcile (and calibrate); the report folder and its summary.
+fn validate_cmd(a: &crate::cli::ValidateArgs) -> Result<Outcome> {
+    use crate::validate;
+    if let Some(pu) = a.min_rocof_pu.filter(|pu| !(pu.is_finite() && *pu > 0.0)) {
+        return Err(Error::Usage(format!("--min-rocof-pu: must be a positive number, got {pu}")));
+    }
+    let stem = a.recording.file_stem().map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
+    let stem: String =
+        stem.chars().map(|c| if c.is_ascii_alphanumeric() || matches!(c, '-' | '_') { c } else { '_' }).collect();
+    let out = a.out.clone().unwrap_or_else(|| Path::new("reports").join(format!("validate-{stem}")));
+    report::write::check_report_target(&out, validate::VALIDATION_FILE)?;
+    let req = validate_request(a)?;
     let v = validate::validate(&req)?;
     let dir = validate::render::write(&v, &out, formats(&a.format))?;
     let status = if v.pass { Status::Pass } else { Status::Fail };

@@ -40,7 +40,9 @@ __all__ = [
     "Scorecard",
     "Trace",
     "CheckResult",
+    "Validation",
     "predict",
+    "validate",
     "run",
     "simulate",
     "score",
@@ -192,6 +194,38 @@ class CheckResult:
 
     def __repr__(self) -> str:
         return self.text
+
+
+class Validation:
+    """A unit model against a field recording (``inertia-score validate``).
+
+    ``to_json()`` is the text of ``validation.json`` (byte-identical to the command's),
+    ``to_dict()`` its structure, ``passed`` whether every window's errors are within their
+    thresholds and every τ_eff is consistent (the command exits 0, else 1), ``summary`` the
+    command's terminal text.
+    """
+
+    __slots__ = ("_json", "passed", "summary")
+
+    def __init__(self, validation_json: str, passed: bool, summary: str) -> None:
+        self._json = validation_json
+        self.passed = passed
+        self.summary = summary
+
+    def to_json(self) -> str:
+        """The text of ``validation.json``, byte-identical to the command's."""
+        return self._json
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The structure of ``validation.json`` (a fresh dict on every call)."""
+        return json.loads(self._json)
+
+    def __bool__(self) -> bool:
+        """True when the model validates."""
+        return self.passed
+
+    def __repr__(self) -> str:
+        return self.summary
 
 
 # --- inputs ---------------------------------------------------------------------------------
@@ -435,6 +469,47 @@ def _card_arg(x: Union[PathLike, Scorecard]) -> Tuple[Optional[str], Optional[st
     if isinstance(x, Scorecard):
         return None, x.to_json()
     return os.fspath(x), None
+
+
+def validate(
+    unit: FileInput,
+    recording: PathLike,
+    columns: Optional[Union[str, Mapping[str, Optional[str]]]] = None,
+    units: Optional[Union[str, Mapping[str, str]]] = None,
+    *,
+    thresholds: PathLike = "field-test",
+    fit: Union[str, Iterable[str], None] = None,
+    out: Optional[PathLike] = None,
+    formats: Union[str, Iterable[str]] = ("json",),
+    step_s: float = 5e-3,
+    min_rocof_pu_per_s: Optional[float] = None,
+    max_steps: Optional[int] = None,
+    max_memory_mb: Optional[int] = None,
+) -> Validation:
+    """Validates a unit model against a field recording (``inertia-score validate``).
+
+    The recording's frequency (a CSV or COMTRADE ``.cfg`` path; ``columns`` and ``units`` as
+    for ``score``) is imposed on ``unit`` from the recording's pre-event operating point, and
+    the simulated power is compared with the measured one before, during and after each
+    detected event (ME, MAE, MXE against ``thresholds``: ``"simulation"``, ``"field-test"`` or
+    a TOML file), with τ_eff of model and recording reconciled. ``fit`` names unit-file keys to
+    calibrate (``"controller.kd_s"`` or a list); with ``out`` the report folder (and the
+    calibrated unit file) is written there. The options are the command's flags of the same
+    names (``--step``, ``--min-rocof-pu``); errors name those flags.
+    """
+    keys = [fit] if isinstance(fit, str) else list(fit or [])
+    keys = [k.strip() for part in keys for k in part.split(",") if k.strip()]
+    with _Inputs() as inputs:
+        try:
+            unit_path = inputs.path("unit", unit)
+            text, passed, summary = _native.validate(
+                unit_path, os.fspath(recording), columns=_spec(columns, none_word="none"), units=_spec(units),
+                thresholds=os.fspath(thresholds), fit=keys, out=_opt_path(out), formats=_formats(formats),
+                step_s=step_s, min_rocof_pu=min_rocof_pu_per_s, max_steps=max_steps, max_memory_mb=max_memory_mb,
+            )
+        except InertiaScoreError as e:
+            raise inputs.relabel(e) from None
+    return Validation(text, passed, summary)
 
 
 def check(

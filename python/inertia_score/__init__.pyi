@@ -104,6 +104,29 @@ def score(
     verdicts: Optional[str] = ...,
     resample: Optional[str] = ...,
 ) -> Scorecard: ...
+class Validation:
+    passed: bool
+    summary: str
+    def __init__(self, validation_json: str, passed: bool, summary: str) -> None: ...
+    def to_json(self) -> str: ...
+    def to_dict(self) -> Dict[str, Any]: ...
+    def __bool__(self) -> bool: ...
+
+def validate(
+    unit: FileInput,
+    recording: PathLike,
+    columns: Optional[Union[str, Mapping[str, Optional[str]]]] = ...,
+    units: Optional[Union[str, Mapping[str, str]]] = ...,
+    *,
+    thresholds: PathLike = ...,
+    fit: Union[str, Iterable[str], None] = ...,
+    out: Optional[PathLike] = ...,
+    formats: Union[str, Iterable[str]] = ...,
+    step_s: float = ...,
+    min_rocof_pu_per_s: Optional[float] = ...,
+    max_steps: Optional[int] = ...,
+    max_memory_mb: Optional[int] = ...,
+) -> Validation: ...
 def check(
     baseline: Union[PathLike, Scorecard],
     new: Union[PathLike, Scorecard],

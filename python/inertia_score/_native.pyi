@@ -61,6 +61,20 @@ def score_table(
     verdicts: Optional[str] = ...,
     resample: Optional[str] = ...,
 ) -> Tuple[str, str]: ...
+def validate(
+    unit: str,
+    recording: str,
+    columns: Optional[str] = ...,
+    units: Optional[str] = ...,
+    thresholds: str = ...,
+    fit: List[str] = ...,
+    out: Optional[str] = ...,
+    formats: List[str] = ...,
+    step_s: float = ...,
+    min_rocof_pu: Optional[float] = ...,
+    max_steps: Optional[int] = ...,
+    max_memory_mb: Optional[int] = ...,
+) -> Tuple[str, bool, str]: ...
 def check_scores(
     baseline_path: Optional[str],
     baseline_text: Optional[str],

@@ -412,6 +412,60 @@ fn score_table(
     score_with(py, &flags.args(name, out), formats, (None, None), |req| runner::score_recording_csv(req, &bytes))
 }
 
+/// `validate`: the unit replayed under the recording's frequency and compared with it (and
+/// calibrated with `fit`); validation.json's text, whether it validates, and the summary. The
+/// report folder only when `out` is given.
+#[pyfunction]
+#[pyo3(signature = (unit, recording, columns=None, units=None, thresholds="field-test".to_owned(),
+    fit=Vec::new(), out=None, formats=Vec::new(), step_s=5e-3, min_rocof_pu=None, max_steps=None,
+    max_memory_mb=None))]
+fn validate(
+    py: Python<'_>,
+    unit: PathBuf,
+    recording: PathBuf,
+    columns: Option<String>,
+    units: Option<String>,
+    thresholds: String,
+    fit: Vec<String>,
+    out: Option<PathBuf>,
+    formats: Vec<String>,
+    step_s: f64,
+    min_rocof_pu: Option<f64>,
+    max_steps: Option<u64>,
+    max_memory_mb: Option<u64>,
+) -> PyResult<(String, bool, String)> {
+    use inertia_score::validate as v;
+    let formats = report_formats(&formats)?;
+    let (steps, mem) = (limit("--max-steps", max_steps)?, limit("--max-memory-mb", max_memory_mb)?);
+    let args = inertia_score::cli::ValidateArgs {
+        unit,
+        recording,
+        columns,
+        units,
+        thresholds,
+        out: out.clone(),
+        format: Vec::new(),
+        fit,
+        step: step_s,
+        min_rocof_pu,
+    };
+    py.detach(|| {
+        with_limits(steps, mem, || {
+            if let Some(out) = &out {
+                report::write::check_report_target(out, v::VALIDATION_FILE)?;
+            }
+            let req = app::validate_request(&args)?;
+            let result = v::validate(&req)?;
+            let dir = match &out {
+                Some(out) => Some(v::render::write(&result, out, formats)?),
+                None => None,
+            };
+            Ok((v::render::to_json(&result), result.pass, v::render::summary(&result, dir.as_deref())))
+        })
+    })
+    .map_err(|e: Error| raise(&e))
+}
+
 /// A scorecard from a file, or from scores.json text held in memory (labelled `label`).
 fn scorecard(path: Option<PathBuf>, text: Option<String>, label: &Path) -> Result<Scorecard, Error> {
     match (path, text) {
@@ -469,6 +523,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(score_file, m)?)?;
     m.add_function(wrap_pyfunction!(score_table, m)?)?;
     m.add_function(wrap_pyfunction!(check_scores, m)?)?;
+    m.add_function(wrap_pyfunction!(validate, m)?)?;
     m.add_function(wrap_pyfunction!(toml_of_json, m)?)?;
     Ok(())
 }

@@ -117,6 +117,27 @@ def test_a_simulated_trace_scores_as_its_csv(recorded: Path) -> None:
     assert isc.score(trace, UNIT_KD8, RAMP).to_json() == (recorded / "o/scores.json").read_text(encoding="utf-8")
 
 
+def test_validate_is_the_command_s(recorded: Path, tmp_path: Path) -> None:
+    rec = recorded / "trace.csv"
+    done = cli("validate", "--unit", UNIT_KD8, "--recording", rec, "--out", tmp_path / "cmd", "--format", "json")
+    assert done.returncode == 0, done.stdout + done.stderr
+    v = isc.validate(UNIT_KD8, rec)
+    assert v.to_json() == (tmp_path / "cmd/validation.json").read_text(encoding="utf-8")
+    assert v.passed and bool(v) and v.to_dict()["pass"] is True
+    assert "PASS: the model reproduces the recording" in v.summary
+    # The unit with K_d halved does not reproduce it: a result (the command's exit 1), not an error.
+    halved = UNIT_KD8.read_text(encoding="utf-8").replace("kd_s = 8.0", "kd_s = 4.0", 1)
+    bad = isc.validate(halved, rec)
+    assert not bad.passed and "FAIL" in bad.summary
+    # A recording without a frequency channel: the command's exit-2 message.
+    (tmp_path / "nofreq.csv").write_text("time_s,power_mw\n0,1\n1,1\n", encoding="utf-8")
+    done = cli("validate", "--unit", UNIT_KD8, "--recording", tmp_path / "nofreq.csv", "--out", tmp_path / "o2")
+    assert done.returncode == 2
+    with pytest.raises(isc.InertiaScoreError) as e:
+        isc.validate(UNIT_KD8, tmp_path / "nofreq.csv")
+    assert str(e.value) == done.stderr.strip().removeprefix("error: ")
+
+
 def test_a_dataframe_with_bad_samples_is_refused_naming_the_line() -> None:
     pd = pytest.importorskip("pandas")
     df = isc.simulate(UNIT_FIXED, RAMP, step_s=0.01).to_pandas()
