@@ -118,6 +118,36 @@ pub fn fit_line(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<LineFit> {
     Some(LineFit { slope, t_mean, y_mean, slope_std_error })
 }
 
+/// Least-squares line through the frequency *as read between samples*: the straight line between
+/// each two samples (linear interpolation), fitted over the whole of `[a, b]` as a continuous
+/// signal rather than at its samples. On a fine grid it is [`fit_line`]; on a coarse record it
+/// weights each interval by its length, and a window edge between samples counts only the part
+/// of its interval inside. Exact: each interval's moment ∫(t − t̄)·y dt has a quadratic
+/// integrand, which Simpson's rule integrates exactly. `None` for an empty interval or fewer
+/// than two samples. The slope's standard error is not defined (`NaN`).
+pub fn fit_interpolant(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<LineFit> {
+    if !(b > a) || t.len() < 2 {
+        return None;
+    }
+    let len = b - a;
+    let c = 0.5 * (a + b);
+    let mut moment = 0.0;
+    let mut area = 0.0;
+    let mut prev = (a, interpolate(t, y, a));
+    let knots = sample_range(t, a, b, false).filter(|&i| t[i] > a).map(|i| (t[i], y[i]));
+    for (t1, y1) in knots.chain(std::iter::once((b, interpolate(t, y, b)))) {
+        let (t0, y0) = prev;
+        let h = t1 - t0;
+        let (tm, ym) = (0.5 * (t0 + t1), 0.5 * (y0 + y1));
+        moment += h / 6.0 * ((t0 - c) * y0 + 4.0 * (tm - c) * ym + (t1 - c) * y1);
+        area += 0.5 * h * (y0 + y1);
+        prev = (t1, y1);
+    }
+    // ∫(t − t̄)² dt over [a, b].
+    let slope = moment / (len * len * len / 12.0);
+    Some(LineFit { slope, t_mean: c, y_mean: area / len, slope_std_error: f64::NAN })
+}
+
 /// Median of the sample steps, s (the sample period of a recorder, robust to gaps); 0 for fewer
 /// than two samples.
 pub fn median_step(t: &[f64]) -> f64 {
@@ -198,6 +228,28 @@ mod tests {
         assert!(fit.slope_std_error < 1e-9);
         assert!((fit.at(1.0) - 48.0).abs() < 1e-12);
         assert!(fit_line(&t, &y, 2.0, 3.0).is_none());
+    }
+
+    /// The interpolant's fit is the limit of the sample fit on a finer and finer grid, and on a
+    /// coarse steepening ramp differs from the fit at the samples (which weights the end
+    /// samples as much as the middle ones).
+    #[test]
+    fn the_interpolant_fit_is_the_dense_fit_of_the_straight_lines_between_samples() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let y = [0.0, -0.1, -0.4, -0.9, -1.4];
+        let (a, b) = (0.0, 4.0);
+        let dense: Vec<f64> = (0..=40_000).map(|i| f64::from(i) * 1e-4).collect();
+        let yd: Vec<f64> = dense.iter().map(|&x| interpolate(&t, &y, x)).collect();
+        for (a, b) in [(a, b), (0.3, 3.6), (1.0, 2.0), (1.2, 1.7)] {
+            let want = fit_line(&dense, &yd, a, b).unwrap();
+            let got = fit_interpolant(&t, &y, a, b).unwrap();
+            assert!((got.slope - want.slope).abs() < 1e-5, "[{a}, {b}]: {} vs {}", got.slope, want.slope);
+            assert!((got.at(a) - want.at(a)).abs() < 1e-5 && (got.at(b) - want.at(b)).abs() < 1e-5);
+        }
+        // At the five samples the slope is −0.36; the lines between them give −0.36875.
+        assert!((fit_line(&t, &y, a, b).unwrap().slope + 0.36).abs() < 1e-12);
+        assert!((fit_interpolant(&t, &y, a, b).unwrap().slope + 0.36875).abs() < 1e-12);
+        assert!(fit_interpolant(&t, &y, 2.0, 2.0).is_none());
     }
 
     #[test]

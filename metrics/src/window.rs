@@ -12,7 +12,9 @@
 
 use crate::channels as ch;
 use crate::detect::{onset_before, onset_window_s};
-use crate::numeric::{finite, fit_line, integrate, interpolate, mean_over, median_step, sample_range};
+use crate::numeric::{
+    finite, fit_interpolant, fit_line, integrate, interpolate, mean_over, median_step, sample_range, LineFit,
+};
 use crate::oscillation::{dominant_mode, Background};
 use crate::predict::{eq7_fraction, linearised_dp};
 use crate::scorecard::{UnscoredWindow, WindowScore};
@@ -150,10 +152,30 @@ pub fn windows_from_deviation(points: &[[f64; 2]]) -> Vec<Window> {
     out
 }
 
-/// The least-squares slope of the frequency over a window, Hz/s: what decides whether it is
-/// scored.
+/// The least-squares line of the frequency over a window. On a coarse record
+/// ([`COARSE_STEP_S`]) it is fitted to the straight lines between the samples over the whole
+/// window ([`fit_interpolant`]), the reading of the frequency that the coarse rule of ΔP rests
+/// on, and what the 1 ms trace of a unit under that record as a recorded profile shows: fitted
+/// at the seven samples of a 6 s window instead, a steepening ramp's slope comes out 0.6 %
+/// flatter, since the end samples weigh as much as the middle ones. Otherwise at the samples.
+pub fn window_fit(trace: &Trace, w: &Window) -> Option<LineFit> {
+    let (t, f) = (trace.time_s(), trace.frequency_hz());
+    if is_coarse(t) {
+        fit_interpolant(t, f, w.start_s, w.end_s)
+    } else {
+        fit_line(t, f, w.start_s, w.end_s)
+    }
+}
+
+/// Whether a record is coarse: a median step of [`COARSE_STEP_S`] or more.
+fn is_coarse(t: &[f64]) -> bool {
+    median_step(t) >= COARSE_STEP_S
+}
+
+/// The least-squares slope of the frequency over a window ([`window_fit`]), Hz/s: what decides
+/// whether it is scored.
 pub fn window_rocof(trace: &Trace, w: &Window) -> Option<f64> {
-    fit_line(trace.time_s(), trace.frequency_hz(), w.start_s, w.end_s).and_then(|f| finite(f.slope))
+    window_fit(trace, w).and_then(|f| finite(f.slope))
 }
 
 /// Splits windows into those scored and those whose |RoCoF| (least-squares slope of the
@@ -563,13 +585,14 @@ pub fn integrate_held_back(t: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
 /// ∫P dt over the window: from the first sample that shows a load step's jump, held back on a
 /// coarse record ([`COARSE_STEP_S`], said in a note), trapezoidal otherwise.
 fn window_integral(t: &[f64], p: &[f64], step_sample: Option<usize>, w: &Window, notes: &mut Vec<String>) -> f64 {
-    let coarse = median_step(t) >= COARSE_STEP_S;
+    let coarse = is_coarse(t);
     match step_sample {
         Some(j) => load_step_integral(t, p, j, w.start_s, w.end_s),
         None if coarse => {
             notes.push(format!(
-                "mean_dp_mw: a coarse record (a sample every {} s): each power sample stands for the interval \
-                 that ends at it, as the frequency between two samples is read as their straight line",
+                "rocof_hz_per_s, mean_dp_mw: a coarse record (a sample every {} s): the frequency between two \
+                 samples is read as their straight line, the RoCoF fitted to those lines over the window, and \
+                 each power sample stands for the interval that ends at it",
                 crate::numfmt::num(median_step(t))
             ));
             integrate_held_back(t, p, w.start_s, w.end_s)
@@ -594,7 +617,7 @@ pub fn score_window(
     // After a load step the first sample that shows the jump (this tool's convention or ANDES's).
     let step_sample = (w.kind == WindowKind::LoadStep).then(|| first_post_step_sample(t, p, w.start_s));
 
-    let fit = fit_line(t, f, w.start_s, w.end_s);
+    let fit = window_fit(trace, w);
     // A ramp's RoCoF is the regression slope. After a load step the frequency curves; the secant
     // from the pre-event frequency is the mean of df/dt over the window, against which an ideal
     // inertial response (ΔP ∝ −df/dt) has exactly its τ.
