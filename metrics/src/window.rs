@@ -6,6 +6,9 @@
 //! where the frequency starts to move going back from the *first* window ([`baseline`]). So the
 //! second ramp of a down-then-up profile is scored against the undisturbed operating point, and
 //! a curved onset that starts a second before the steep part does not leak into the reference.
+//! A coarse record (a sample every [`COARSE_STEP_S`] or more) is read as the straight lines
+//! between its frequency samples, each power sample standing for the interval that ends at it:
+//! its RoCoF, its pre-event reference and its mean ΔP alike.
 //!
 //! Which windows are scored at all (a minimum |RoCoF|) is decided by [`screen`]; verdicts live in
 //! verdict.rs, the mode fit in oscillation.rs, event detection in detect.rs.
@@ -274,7 +277,8 @@ impl std::error::Error for BaselineError {}
 /// (250 ms, or three samples) before the onset of the first window's event
 /// ([`crate::detect::onset_before`]). Never inside the response: a sample taken at the event's
 /// time already shows its jump, and on a curved onset the unit responds before the steep part
-/// that a window starts at.
+/// that a window starts at. A coarse record's reference is read as its window is
+/// ([`coarse_baseline`]).
 pub fn baseline(trace: &Trace, windows: &[Window]) -> Result<Baseline, BaselineError> {
     let Some(first) = windows.iter().copied().min_by(|a, b| a.start_s.total_cmp(&b.start_s)) else {
         return Err(BaselineError::NoWindows);
@@ -286,7 +290,11 @@ pub fn baseline(trace: &Trace, windows: &[Window]) -> Result<Baseline, BaselineE
         }
     }
     let t = trace.time_s();
-    let onset = onset_before(trace, first.start_s, window_rocof(trace, &first).unwrap_or(0.0)).min(first.start_s);
+    let rocof = window_rocof(trace, &first).unwrap_or(0.0);
+    if is_coarse(t) {
+        return coarse_baseline(trace, first.start_s, rocof);
+    }
+    let onset = onset_before(trace, first.start_s, rocof).min(first.start_s);
     let b = onset - onset_window_s(t);
     // A trace that starts less than that before the event keeps what it has (a profile may start
     // its event 0.5 s into the run), as long as two samples are left.
@@ -314,6 +322,64 @@ pub fn baseline(trace: &Trace, windows: &[Window]) -> Result<Baseline, BaselineE
         power_noise_mw: rms_about_line(t, trace.power_mw(), a, b),
     })
 }
+
+/// Step of the straight lines between a coarse record's samples on which its event's onset is
+/// placed, s: as on a simulation's trace.
+const COARSE_ONSET_STEP_S: f64 = 1e-3;
+
+/// The pre-event reference of a coarse record ([`COARSE_STEP_S`]), read as its window is: the
+/// frequency between two samples is their straight line, and each power sample stands for the
+/// interval that ends at it. The onset is placed on those straight lines (every
+/// [`COARSE_ONSET_STEP_S`] over the quiet stretch and the window's start) by the rule of a fine
+/// trace, and the reference is the same [`PRE_EVENT_S`] that end one 250 ms onset window before
+/// it, its power held back ([`integrate_held_back`]). So the reference is the interval the same
+/// rule finds on the 1 ms trace of a unit under that record (a recorded profile), not one two to
+/// four samples earlier (the three-sample onset window and two sample periods of a fine trace's
+/// rule stretched to the record's step), which on a record with 5 mHz of noise is another
+/// second of the unit's answer to that noise (±0.45 MW for τ = 8 s at 400 MW). It needs a sample
+/// at or before its start.
+fn coarse_baseline(trace: &Trace, start_s: f64, rocof_hz_per_s: f64) -> Result<Baseline, BaselineError> {
+    let t = trace.time_s();
+    let (t0, t1) = trace.span_s();
+    let from = (start_s - crate::detect::QUIET_FROM_S - 4.0 * ONSET_LOOK_S).max(t0);
+    let to = (start_s + 2.0 * ONSET_LOOK_S).min(t1);
+    let n = ((to - from) / COARSE_ONSET_STEP_S).floor() as usize;
+    let dense: Vec<f64> = (0..=n).map(|k| from + k as f64 * COARSE_ONSET_STEP_S).collect();
+    let at = |y: &[f64]| dense.iter().map(|&x| interpolate(t, y, x)).collect::<Vec<f64>>();
+    let onset = match Trace::new(dense.clone(), at(trace.frequency_hz()), vec![0.0; dense.len()]) {
+        Ok(lines) => onset_before(&lines, start_s, rocof_hz_per_s),
+        Err(_) => start_s,
+    }
+    .min(start_s);
+    let b = onset - crate::detect::ROCOF_WINDOWS_S[0];
+    let a = b - PRE_EVENT_S;
+    if a < t0 || !(b > a) {
+        return Err(BaselineError::TooFewPreEventSamples {
+            needed_from_s: a,
+            needed_to_s: b,
+            onset_s: onset,
+            trace_start_s: t0,
+            samples: sample_range(t, a, b, true).len(),
+        });
+    }
+    let mean = |y: &[f64]| mean_over(t, y, a, b);
+    Ok(Baseline {
+        start_s: a,
+        end_s: b,
+        onset_s: onset,
+        power_mw: integrate_held_back(t, trace.power_mw(), a, b) / (b - a),
+        speed_rpm: trace.speed_rpm().map(mean),
+        mech_power_mw: trace.channel(ch::MECH_POWER_MW).map(|pm| integrate_held_back(t, pm, a, b) / (b - a)),
+        frequency_hz: mean(trace.frequency_hz()),
+        // The recorder's noise about a line through the samples of the reference's last two
+        // sample periods.
+        power_noise_mw: rms_about_line(t, trace.power_mw(), b - 2.0 * median_step(t), b),
+    })
+}
+
+/// The longest sliding window the onset search widens to (8 × 250 ms), s: how far around the
+/// quiet stretch and the window's start a coarse record's straight lines are laid out.
+const ONSET_LOOK_S: f64 = 2.0;
 
 /// A scored window that starts this long after the previous one ends, s, opens a new event with
 /// its own pre-event reference: long after an event a unit's governor and FCR have moved its
@@ -924,6 +990,35 @@ mod tests {
         assert_eq!(b[0], b[1]);
         assert!((b[0].power_mw - 280.0).abs() < 1e-9 && (b[2].power_mw - 285.0).abs() < 1e-9, "{b:?}");
         assert!(b[2].end_s < 120.0 && b[2].end_s > 118.0, "{b:?}");
+    }
+
+    /// A 1 sample/s record: the frequency flat until 20 s, then falling 0.2 Hz/s; the unit's
+    /// power 281 MW over the second that ends at 19 s and 279 MW over the one that ends at 20 s
+    /// (its answer to the grid's noise), 280 MW before. The reference is the interval that the
+    /// rule of a fine trace finds on the straight lines between the samples, 0.5 s ending 250 ms
+    /// before the onset at the kink (20 s): inside the second that ends at 20 s, so 279 MW, read
+    /// from the sample that stands for it, not a trapezoid over samples two to four seconds back.
+    #[test]
+    fn a_coarse_record_takes_its_reference_where_a_fine_trace_would() {
+        let t: Vec<f64> = (0..=30).map(f64::from).collect();
+        let f: Vec<f64> = t.iter().map(|&x| 50.0 - 0.2 * (x - 20.0).clamp(0.0, 6.0)).collect();
+        let p: Vec<f64> = t
+            .iter()
+            .map(|&x| match x {
+                19.0 => 281.0,
+                20.0 => 279.0,
+                x if x > 20.0 && x <= 26.0 => 292.8,
+                _ => 280.0,
+            })
+            .collect();
+        let tr = Trace::new(t, f, p).unwrap();
+        let w = Window { kind: WindowKind::Ramp, start_s: 20.0, end_s: 26.0 };
+        let b = baseline(&tr, &[w]).unwrap();
+        assert!(b.start_s > 19.0 && b.end_s < 20.0 && (b.onset_s - 20.0).abs() < 0.2, "{b:?}");
+        assert_eq!(b.power_mw, 279.0);
+        let s = score_window(&tr, &unit(8.0), &b, &w, &ScoreOptions::default());
+        assert!((s.rocof_hz_per_s.unwrap() + 0.2).abs() < 1e-12);
+        assert!((s.mean_dp_mw.unwrap() - 13.8).abs() < 1e-9, "{s:?}");
     }
 
     fn unit(tau: f64) -> UnitDeclaration {

@@ -374,7 +374,15 @@ pub fn assess(
 
     if let Some(first) = windows.iter().map(|w| w.start_s).reduce(f64::min) {
         let (a, b) = pre_event.unwrap_or((first - PRE_EVENT_S, first));
-        let pre = sample_range(t, a, b, true).len();
+        // On a coarse record each power sample stands for the interval that ends at it: the
+        // reference is read from the samples after its start up to the first at or after its end.
+        let coarse = inertia_metrics::numeric::median_step(t) >= inertia_metrics::window::COARSE_STEP_S;
+        let pre = if coarse {
+            let r = sample_range(t, a, b, false);
+            r.len() - usize::from(r.start < t.len() && t[r.start] <= a) + usize::from(r.end < t.len())
+        } else {
+            sample_range(t, a, b, true).len()
+        };
         let detail =
             format!("{pre} samples in the pre-event reference, {a} s to {b} s, before the first window at {first} s");
         out.push(if pre >= MIN_PRE_EVENT_SAMPLES {
