@@ -318,9 +318,9 @@ pub fn ten_minute_record(rate_hz: f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
     (t, f)
 }
 
-/// The recorded profile of a 10-minute record, beside `rec.csv`.
-pub fn ten_minute_profile(files: &Files, rate_hz: f64) -> std::path::PathBuf {
-    let (t, f) = ten_minute_record(rate_hz, 31);
+/// The recorded profile of a 10-minute record (its noise drawn from `seed`), beside `rec.csv`.
+pub fn ten_minute_profile(files: &Files, rate_hz: f64, seed: u64) -> std::path::PathBuf {
+    let (t, f) = ten_minute_record(rate_hz, seed);
     let mut csv = String::from("t,f\n");
     for (a, b) in t.iter().zip(&f) {
         let _ = writeln!(csv, "{a},{b}");
@@ -337,18 +337,20 @@ pub fn ten_minute_profile(files: &Files, rate_hz: f64) -> std::path::PathBuf {
 /// The must-show of issue 12: a bundled unit (the synchronous machine and the DFIM with
 /// K_d = 8 s) simulated under the 10-minute recorded frequency, at 1 and 50 samples/s, its
 /// recording (the model's frequency and power at the recorder's instants, with 0.1 MW of
-/// transducer noise on the power besides the frequency's 5 mHz; at 1 sample/s the window holds 7
-/// samples, and 0.5 MW alone would move the mean by 1.6 %) written as CSV: `score` without a profile gives
-/// the dp_ratio and τ_eff that `run` gives (the recorded profile, the 1-ms trace) for the
-/// steepest event within 2 % at 50 samples/s, and within 4 % at 1 sample/s (see below: the
-/// issue's 2 % at 1/s is not met). Failed on de819a4 by 40 % at 50/s (one pre-event reference
-/// for the whole record, placed inside the first, noisy event's response) and 6 % at 1/s.
+/// transducer noise on the power besides the frequency's 5 mHz) written as CSV: `score` without
+/// a profile gives the dp_ratio and τ_eff that `run` gives (the recorded profile, the 1-ms trace)
+/// for the steepest event within 2 % at 50 samples/s, and within 3 % at 1 sample/s, on three
+/// draws of the frequency's noise. Failed on de819a4 by 40 % at 50/s (one pre-event reference
+/// for the whole record, placed inside the first, noisy event's response) and 6 % at 1/s; on
+/// 90a628e by 3.7 % at 1/s on the first draw and 8.4 % on the second (a reference two to four
+/// samples before the one `run` takes: each second of a 1/s record is the unit's answer to
+/// another second of noise, ±0.45 MW; and the RoCoF fitted at the samples, 0.6 % flatter).
 #[test]
 fn a_ten_minute_recording_scores_like_run_on_its_steepest_event() {
     let mut failures = Vec::new();
-    for rate in [50.0, 1.0] {
+    for (rate, seed) in [(50.0, 31), (1.0, 31), (1.0, 5), (1.0, 11)] {
         let files = Files::new();
-        let profile = ten_minute_profile(&files, rate);
+        let profile = ten_minute_profile(&files, rate, seed);
         for unit_id in ["frades2-fixed-speed", "frades2-dfim-kd8"] {
             let unit_path = bundled(&format!("units/{unit_id}.toml"));
             let (u, p, trace) = runner::simulate_files(&unit_path, &profile, 1e-3).unwrap();
@@ -381,16 +383,22 @@ fn a_ten_minute_recording_scores_like_run_on_its_steepest_event() {
             assert!(code < 2, "{rate}/s {unit_id}: {err}");
             let sc = sc.unwrap();
             let w = window_over(&sc["cases"][0], steepest.start_s + 0.5);
+            if rate < 50.0 {
+                // The window's RoCoF is run's: both fit the straight lines between the samples.
+                let (got, want) = (w["rocof_hz_per_s"].as_f64().unwrap(), steepest.rocof_hz_per_s.unwrap());
+                assert!(rel(got, want) < 1e-4, "{rate}/s {unit_id} seed {seed}: RoCoF {got} vs run's {want}");
+            }
             for m in ["dp_ratio", "tau_eff_s"] {
                 let (got, want) = (w[m].as_f64().unwrap(), steepest.metric(m).flatten().unwrap());
-                // At 1 sample/s the first second of the window follows the curved onset's last
-                // RoCoF change, which the unit answers within its response time: known only to
-                // within that time's share of the interval (each sample standing for the interval
-                // that ends at it reads +3 %, the trapezoid −6 %). 2 % holds from 50 samples/s.
-                let tol = if rate >= 50.0 { 0.02 } else { 0.04 };
+                // At 1 sample/s each power sample stands for the second that ends at it: the unit's
+                // lag inside that second is not in the record, and reads the window's first
+                // second, after the curved onset's last RoCoF change, about 1 % high (the issue's
+                // 2 % is not met on every draw: the reference is one power sample, its 0.1 MW of
+                // noise another 0.8 %). 2 % holds from 50 samples/s.
+                let tol = if rate >= 50.0 { 0.02 } else { 0.03 };
                 if rel(got, want) >= tol {
                     failures.push(format!(
-                        "{rate}/s {unit_id}: {m} {got} vs run's {want} (window {}–{} s vs {}–{} s)",
+                        "{rate}/s {unit_id} seed {seed}: {m} {got} vs run's {want} (window {}–{} s vs {}–{} s)",
                         w["start_s"], w["end_s"], steepest.start_s, steepest.end_s
                     ));
                 }
