@@ -135,116 +135,216 @@ impl fmt::Display for NoMode {
     }
 }
 
-/// The resampled signal: `x[j]` at `j·dt` from the span's start.
+/// Background terms of the highest background (a cubic: u⁰ … u³).
+const MAX_POWERS: usize = 4;
+/// Columns of the largest least-squares problem: the background's and the mode's two.
+const MAX_COLUMNS: usize = MAX_POWERS + 2;
+
+/// The resampled signal, `x[j]` at `t[j] = j·dt` from the span's start, with what every candidate
+/// of the search shares: the polynomial background's columns up to the background's degree and
+/// their sums of products. A lower degree's columns and sums are the leading ones of a higher's.
 struct Series {
     x: Vec<f64>,
-    dt: f64,
-    degree: usize,
+    t: Vec<f64>,
+    /// Columns per row, `u⁰ … u^D` with `u = 2j/(n − 1) − 1` from −1 to 1.
+    powers: usize,
+    /// Row `j` at `poly[j·powers ..][.. powers]`.
+    poly: Vec<f64>,
+    /// `Σ_j p_a·p_b` (`powers × powers`, symmetric) and `Σ_j p_a·x_j`.
+    gram: Vec<f64>,
+    moment: Vec<f64>,
 }
 
-/// Least-squares fit of `x` on the polynomial background plus two extra columns: the residuals
-/// and the two extra columns' coefficients.
-fn project(s: &Series, extra: &dyn Fn(f64) -> [f64; 2]) -> Option<(Vec<f64>, [f64; 2])> {
-    let n = s.x.len();
-    let m = s.degree + 3;
-    let mut rows = vec![0.0; n * m];
-    for (j, row) in rows.chunks_exact_mut(m).enumerate() {
-        let u = 2.0 * j as f64 / (n - 1) as f64 - 1.0;
-        let mut pw = 1.0;
-        for r in row.iter_mut().take(s.degree + 1) {
-            *r = pw;
-            pw *= u;
-        }
-        let [c, d] = extra(j as f64 * s.dt);
-        row[s.degree + 1] = c;
-        row[s.degree + 2] = d;
-    }
-    let mut ata = vec![0.0; m * m];
-    let mut atb = vec![0.0; m];
-    for (row, &x) in rows.chunks_exact(m).zip(&s.x) {
-        for a in 0..m {
-            atb[a] += row[a] * x;
-            for b in a..m {
-                ata[a * m + b] += row[a] * row[b];
+impl Series {
+    fn new(x: Vec<f64>, dt: f64, max_degree: usize) -> Self {
+        let n = x.len();
+        let powers = max_degree + 1;
+        let t = (0..n).map(|j| j as f64 * dt).collect();
+        let mut poly = vec![0.0; n * powers];
+        for (j, row) in poly.chunks_exact_mut(powers).enumerate() {
+            let u = 2.0 * j as f64 / (n - 1) as f64 - 1.0;
+            let mut pw = 1.0;
+            for r in row.iter_mut() {
+                *r = pw;
+                pw *= u;
             }
         }
-    }
-    for a in 0..m {
-        for b in 0..a {
-            ata[a * m + b] = ata[b * m + a];
+        let mut gram = vec![0.0; powers * powers];
+        let mut moment = vec![0.0; powers];
+        for (row, &xj) in poly.chunks_exact(powers).zip(&x) {
+            for a in 0..powers {
+                moment[a] += row[a] * xj;
+                for b in a..powers {
+                    gram[a * powers + b] += row[a] * row[b];
+                }
+            }
         }
+        for a in 0..powers {
+            for b in 0..a {
+                gram[a * powers + b] = gram[b * powers + a];
+            }
+        }
+        Self { x, t, powers, poly, gram, moment }
     }
-    solve_dense(&mut ata, &mut atb, m)?;
-    let res: Vec<f64> = rows
-        .chunks_exact(m)
-        .zip(&s.x)
-        .map(|(row, &x)| x - row.iter().zip(&atb).map(|(r, c)| r * c).sum::<f64>())
-        .collect();
-    res.iter().all(|r| r.is_finite()).then_some((res, [atb[s.degree + 1], atb[s.degree + 2]]))
+
+    fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// The background's columns of row `j` up to `degree`.
+    fn row(&self, j: usize, degree: usize) -> &[f64] {
+        &self.poly[j * self.powers..][..=degree]
+    }
+}
+
+/// Least-squares coefficients of `x` on the background of `degree` plus the columns `c` and `d`
+/// (the background's first, then `c`, `d`): the normal equations from the series' cached sums and
+/// the sums that involve `c` and `d`, each summed over the rows in order.
+fn coefficients(s: &Series, degree: usize, c: &[f64], d: &[f64]) -> Option<[f64; MAX_COLUMNS]> {
+    let k = degree + 1;
+    let m = k + 2;
+    let (mut pc, mut pd) = ([0.0; MAX_POWERS], [0.0; MAX_POWERS]);
+    let (mut cc, mut cd, mut dd, mut cx, mut dx) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (j, ((&cj, &dj), &xj)) in c.iter().zip(d).zip(&s.x).enumerate() {
+        for (a, &p) in s.row(j, degree).iter().enumerate() {
+            pc[a] += p * cj;
+            pd[a] += p * dj;
+        }
+        cx += cj * xj;
+        dx += dj * xj;
+        cc += cj * cj;
+        cd += cj * dj;
+        dd += dj * dj;
+    }
+    let mut ata = [0.0; MAX_COLUMNS * MAX_COLUMNS];
+    let mut atb = [0.0; MAX_COLUMNS];
+    for a in 0..k {
+        ata[a * m..a * m + k].copy_from_slice(&s.gram[a * s.powers..][..k]);
+        ata[a * m + k] = pc[a];
+        ata[a * m + k + 1] = pd[a];
+        ata[k * m + a] = pc[a];
+        ata[(k + 1) * m + a] = pd[a];
+        atb[a] = s.moment[a];
+    }
+    ata[k * m + k] = cc;
+    ata[k * m + k + 1] = cd;
+    ata[(k + 1) * m + k] = cd;
+    ata[(k + 1) * m + k + 1] = dd;
+    atb[k] = cx;
+    atb[k + 1] = dx;
+    solve_dense(&mut ata[..m * m], &mut atb[..m], m)?;
+    Some(atb)
+}
+
+/// The residual of row `j` under the coefficients `coef` (background's, then `c`'s and `d`'s).
+fn residual_at(s: &Series, degree: usize, coef: &[f64; MAX_COLUMNS], j: usize, cj: f64, dj: f64) -> f64 {
+    let k = degree + 1;
+    let fitted = s.row(j, degree).iter().zip(coef).map(|(r, c)| r * c).chain([cj * coef[k], dj * coef[k + 1]]);
+    s.x[j] - fitted.sum::<f64>()
+}
+
+/// Least-squares fit of `x` on the background of `degree` plus the columns `c` and `d`: the
+/// residuals into `res` and the two columns' coefficients; `None` when the normal equations are
+/// singular or a residual is not finite.
+fn project(s: &Series, degree: usize, c: &[f64], d: &[f64], res: &mut Vec<f64>) -> Option<[f64; 2]> {
+    let coef = coefficients(s, degree, c, d)?;
+    res.clear();
+    res.extend((0..s.len()).map(|j| residual_at(s, degree, &coef, j, c[j], d[j])));
+    res.iter().all(|r| r.is_finite()).then_some([coef[degree + 1], coef[degree + 2]])
+}
+
+/// The residual sum of squares of the same fit, without keeping the residuals.
+fn project_rss(s: &Series, degree: usize, c: &[f64], d: &[f64]) -> Option<f64> {
+    let coef = coefficients(s, degree, c, d)?;
+    let mut sum = 0.0;
+    for j in 0..s.len() {
+        let r = residual_at(s, degree, &coef, j, c[j], d[j]);
+        if !r.is_finite() {
+            return None;
+        }
+        sum += r * r;
+    }
+    Some(sum)
 }
 
 fn sum_sq(r: &[f64]) -> f64 {
     r.iter().map(|v| v * v).sum()
 }
 
-/// Residual sum of squares of the background alone.
-fn background_rss(s: &Series) -> f64 {
-    let n = s.x.len();
-    let m = s.degree + 1;
-    let mut ata = vec![0.0; m * m];
-    let mut atb = vec![0.0; m];
-    let poly = |j: usize| {
-        let u = 2.0 * j as f64 / (n - 1) as f64 - 1.0;
-        (0..m).scan(1.0, move |pw, _| {
-            let v = *pw;
-            *pw *= u;
-            Some(v)
-        })
-    };
-    for j in 0..n {
-        let row: Vec<f64> = poly(j).collect();
-        for a in 0..m {
-            atb[a] += row[a] * s.x[j];
-            for b in 0..m {
-                ata[a * m + b] += row[a] * row[b];
-            }
-        }
+/// Residual sum of squares of the background of `degree` alone.
+fn background_rss(s: &Series, degree: usize) -> f64 {
+    let m = degree + 1;
+    let mut ata = [0.0; MAX_POWERS * MAX_POWERS];
+    let mut atb = [0.0; MAX_POWERS];
+    for a in 0..m {
+        ata[a * m..(a + 1) * m].copy_from_slice(&s.gram[a * s.powers..][..m]);
+        atb[a] = s.moment[a];
     }
-    if solve_dense(&mut ata, &mut atb, m).is_none() {
+    if solve_dense(&mut ata[..m * m], &mut atb[..m], m).is_none() {
         return f64::INFINITY;
     }
-    (0..n).map(|j| (s.x[j] - poly(j).zip(&atb).map(|(r, c)| r * c).sum::<f64>()).powi(2)).sum()
+    (0..s.len()).map(|j| (s.x[j] - s.row(j, degree).iter().zip(&atb).map(|(r, c)| r * c).sum::<f64>()).powi(2)).sum()
 }
 
-/// The damped-sinusoid columns for (σ, ω).
-fn sinusoid(sigma: f64, omega: f64) -> impl Fn(f64) -> [f64; 2] {
-    move |t| {
-        let e = (-sigma * t).exp();
-        [e * (omega * t).cos(), e * (omega * t).sin()]
+/// The two columns of the candidate mode, reused by every candidate of a search.
+#[derive(Default)]
+struct Columns {
+    c: Vec<f64>,
+    d: Vec<f64>,
+}
+
+impl Columns {
+    /// The damped sinusoid `e^{−σt}·cos ωt`, `e^{−σt}·sin ωt` at the series' times.
+    fn sinusoid(&mut self, t: &[f64], sigma: f64, omega: f64) {
+        self.fill(t, |tj| {
+            let e = (-sigma * tj).exp();
+            [e * (omega * tj).cos(), e * (omega * tj).sin()]
+        });
+    }
+
+    /// Two real exponentials `e^{−λ₁t}`, `e^{−λ₂t}`.
+    fn real_pair(&mut self, t: &[f64], l1: f64, l2: f64) {
+        self.fill(t, |tj| [(-l1 * tj).exp(), (-l2 * tj).exp()]);
+    }
+
+    fn fill(&mut self, t: &[f64], f: impl Fn(f64) -> [f64; 2]) {
+        self.c.clear();
+        self.d.clear();
+        for &tj in t {
+            let [c, d] = f(tj);
+            self.c.push(c);
+            self.d.push(d);
+        }
     }
 }
 
-/// Two real exponentials e^{−λ₁t}, e^{−λ₂t}.
-fn real_pair(l1: f64, l2: f64) -> impl Fn(f64) -> [f64; 2] {
-    move |t| [(-l1 * t).exp(), (-l2 * t).exp()]
-}
-
-/// Minimises the sum of squares of `residuals(p)` over two parameters from `start` by
-/// Levenberg–Marquardt (forward-difference Jacobian); returns the parameters and the sum.
-fn minimise(residuals: &dyn Fn([f64; 2]) -> Option<Vec<f64>>, start: [f64; 2], scale: [f64; 2]) -> ([f64; 2], f64) {
-    let Some(mut r) = residuals(start) else { return (start, f64::INFINITY) };
+/// Minimises the sum of squares of the residuals that `residuals(p, out)` writes (false when
+/// there are none) over two parameters from `start` by Levenberg–Marquardt (forward-difference
+/// Jacobian); returns the parameters and the sum.
+fn minimise(
+    residuals: &mut dyn FnMut([f64; 2], &mut Vec<f64>) -> bool,
+    start: [f64; 2],
+    scale: [f64; 2],
+) -> ([f64; 2], f64) {
+    let (mut r, mut rq, mut rt) = (Vec::new(), Vec::new(), Vec::new());
+    if !residuals(start, &mut r) {
+        return (start, f64::INFINITY);
+    }
     let mut p = start;
     let mut f0 = sum_sq(&r);
     let mut lambda = 1e-3;
+    let mut jac = [Vec::new(), Vec::new()];
     for _ in 0..60 {
-        let mut jac = [Vec::new(), Vec::new()];
         let mut h = [0.0; 2];
         for k in 0..2 {
             h[k] = 1e-7 * scale[k].max(p[k].abs());
             let mut q = p;
             q[k] += h[k];
-            let Some(rq) = residuals(q) else { return (p, f0) };
-            jac[k] = rq.iter().zip(&r).map(|(a, b)| (a - b) / h[k]).collect();
+            if !residuals(q, &mut rq) {
+                return (p, f0);
+            }
+            jac[k].clear();
+            jac[k].extend(rq.iter().zip(&r).map(|(a, b)| (a - b) / h[k]));
         }
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
         let (a00, a01, a11) = (dot(&jac[0], &jac[0]), dot(&jac[0], &jac[1]), dot(&jac[1], &jac[1]));
@@ -259,12 +359,12 @@ fn minimise(residuals: &dyn Fn([f64; 2]) -> Option<Vec<f64>>, start: [f64; 2], s
             }
             let step = [-(d1 * g0 - a01 * g1) / det, -(d0 * g1 - a01 * g0) / det];
             let trial = [p[0] + step[0], p[1] + step[1]];
-            if let Some(rt) = residuals(trial) {
+            if residuals(trial, &mut rt) {
                 let f1 = sum_sq(&rt);
                 if f1 < f0 {
                     let converged = f0 - f1 <= 1e-12 * f0;
                     p = trial;
-                    r = rt;
+                    std::mem::swap(&mut r, &mut rt);
                     f0 = f1;
                     lambda = (lambda * 0.1).max(1e-12);
                     improved = !converged;
@@ -280,27 +380,56 @@ fn minimise(residuals: &dyn Fn([f64; 2]) -> Option<Vec<f64>>, start: [f64; 2], s
     (p, f0)
 }
 
-/// The best damped sinusoid on the series' background: a grid over frequency and damping,
-/// refined by Levenberg–Marquardt; (σ, ω) and the residual sum of squares.
-fn fit_sinusoid(s: &Series, omega_lo: f64, omega_hi: f64) -> Option<([f64; 2], f64)> {
-    let res_c = |p: [f64; 2]| project(s, &sinusoid(p[0], p[1])).map(|r| r.0);
-    let rss_c = |p: [f64; 2]| res_c(p).map_or(f64::INFINITY, |r| sum_sq(&r));
-    let mut best = ([0.0, omega_lo], f64::INFINITY);
+/// The start of the search for each background degree `1..=max_degree` (index `degree − 1`): the
+/// best (σ, ω) of a grid over frequency and damping and its residual sum of squares. Each
+/// candidate's columns are computed once (its cosine and sine once for the three dampings) and
+/// projected on every background.
+fn sinusoid_grid(s: &Series, max_degree: usize, omega_lo: f64, omega_hi: f64) -> Vec<([f64; 2], f64)> {
+    let mut best = vec![([0.0, omega_lo], f64::INFINITY); max_degree];
+    let mut cols = Columns::default();
+    let (mut cos_wt, mut sin_wt) = (Vec::new(), Vec::new());
     let steps = 40;
     for i in 0..=steps {
         let omega = omega_lo * (omega_hi / omega_lo).powf(f64::from(i) / f64::from(steps));
+        cos_wt.clear();
+        sin_wt.clear();
+        for &tj in &s.t {
+            let (sin, cos) = (omega * tj).sin_cos();
+            cos_wt.push(cos);
+            sin_wt.push(sin);
+        }
         for zeta in [0.05, 0.2, 0.45] {
             let p = [zeta / (1.0_f64 - zeta * zeta).sqrt() * omega, omega];
-            let r = rss_c(p);
-            if r < best.1 {
-                best = (p, r);
+            cols.c.clear();
+            cols.d.clear();
+            for ((&tj, &cos), &sin) in s.t.iter().zip(&cos_wt).zip(&sin_wt) {
+                let e = (-p[0] * tj).exp();
+                cols.c.push(e * cos);
+                cols.d.push(e * sin);
+            }
+            for (degree, best) in (1..=max_degree).zip(best.iter_mut()) {
+                let r = project_rss(s, degree, &cols.c, &cols.d).unwrap_or(f64::INFINITY);
+                if r < best.1 {
+                    *best = (p, r);
+                }
             }
         }
     }
-    if !best.1.is_finite() {
+    best
+}
+
+/// The best damped sinusoid on the background of `degree` from the grid's start `grid`, refined by
+/// Levenberg–Marquardt; (σ, ω) and the residual sum of squares.
+fn fit_sinusoid(s: &Series, degree: usize, grid: ([f64; 2], f64)) -> Option<([f64; 2], f64)> {
+    if !grid.1.is_finite() {
         return None;
     }
-    let (p, rss) = minimise(&res_c, best.0, [best.0[1], best.0[1]]);
+    let mut cols = Columns::default();
+    let mut res_c = |p: [f64; 2], out: &mut Vec<f64>| {
+        cols.sinusoid(&s.t, p[0], p[1]);
+        project(s, degree, &cols.c, &cols.d, out).is_some()
+    };
+    let (p, rss) = minimise(&mut res_c, grid.0, [grid.0[1], grid.0[1]]);
     rss.is_finite().then_some((p, rss))
 }
 
@@ -332,21 +461,20 @@ fn resample(t: &[f64], y: &[f64], a: f64, b: f64) -> Result<(Vec<f64>, f64, bool
     Ok((x, dt, boxed))
 }
 
-/// The residual sum of squares of the aperiodic rival: the background plus two real
-/// exponentials, decaying or growing (as many parameters as the damped sinusoid).
-fn aperiodic_rss(s: &Series, span: f64) -> f64 {
-    let res_r = |p: [f64; 2]| {
-        if (p[0] - p[1]).abs() < 1e-6 * (p[0].abs() + p[1].abs()).max(1e-9) {
-            return None;
-        }
-        project(s, &real_pair(p[0], p[1])).map(|r| r.0)
-    };
-    let rss_r = |p: [f64; 2]| res_r(p).map_or(f64::INFINITY, |r| sum_sq(&r));
+/// The residual sum of squares of the aperiodic rival: the background of `degree` plus two real
+/// exponentials, decaying or growing (as many parameters as the damped sinusoid). The grid's
+/// exponentials are computed once per rate, not once per pair.
+fn aperiodic_rss(s: &Series, degree: usize, span: f64) -> f64 {
+    let equal = |p: [f64; 2]| (p[0] - p[1]).abs() < 1e-6 * (p[0].abs() + p[1].abs()).max(1e-9);
     let rates: Vec<f64> = [-2.0, -0.5, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0].iter().map(|r| r / span).collect();
+    let exps: Vec<Vec<f64>> = rates.iter().map(|&l| s.t.iter().map(|&tj| (-l * tj).exp()).collect()).collect();
     let mut best = ([0.0, 0.0], f64::INFINITY);
     for (i, &l1) in rates.iter().enumerate() {
-        for &l2 in &rates[i + 1..] {
-            let r = rss_r([l1, l2]);
+        for (k, &l2) in rates.iter().enumerate().skip(i + 1) {
+            if equal([l1, l2]) {
+                continue;
+            }
+            let r = project_rss(s, degree, &exps[i], &exps[k]).unwrap_or(f64::INFINITY);
             if r < best.1 {
                 best = ([l1, l2], r);
             }
@@ -355,15 +483,23 @@ fn aperiodic_rss(s: &Series, span: f64) -> f64 {
     if !best.1.is_finite() {
         return f64::INFINITY;
     }
+    let mut cols = Columns::default();
+    let mut res_r = |p: [f64; 2], out: &mut Vec<f64>| {
+        if equal(p) {
+            return false;
+        }
+        cols.real_pair(&s.t, p[0], p[1]);
+        project(s, degree, &cols.c, &cols.d, out).is_some()
+    };
     let scale = [best.0[0].abs().max(1.0 / span), best.0[1].abs().max(1.0 / span)];
-    minimise(&res_r, best.0, scale).1
+    minimise(&mut res_r, best.0, scale).1
 }
 
 /// Whether the mode's reduction of the background-only residual is significant: an F-test with
 /// the mode's 4 parameters at [`SIGNIFICANCE`]; also the share of that residual it explains.
-fn significant(s: &Series, rss_mode: f64, floor: f64) -> (bool, f64) {
-    let rss_bg = background_rss(s);
-    let dof = s.x.len().saturating_sub(s.degree + 5);
+fn significant(s: &Series, degree: usize, rss_mode: f64, floor: f64) -> (bool, f64) {
+    let rss_bg = background_rss(s, degree);
+    let dof = s.len().saturating_sub(degree + 5);
     let explained = if rss_bg > 0.0 { 1.0 - rss_mode / rss_bg } else { 0.0 };
     let yes = dof > 0
         && FisherSnedecor::new(4.0, dof as f64).is_ok_and(|fd| {
@@ -390,21 +526,24 @@ pub fn dominant_mode(t: &[f64], y: &[f64], a: f64, b: f64, background: Backgroun
     if !(omega_hi > omega_lo) {
         return Err(NoMode::NoFit);
     }
+    let s = Series::new(x, dt, background.degree());
     // The background's degree: from a straight line up to the background's highest, each term
     // kept only when it explains the signal [`TERM_RATIO`] times better (a curving ramp needs its
     // quadratic; a large swing's slow drift in frequency must not be bent into one).
-    let mut chosen: Option<(Series, [f64; 2], f64)> = None;
-    for degree in 1..=background.degree() {
-        let s = Series { x: x.clone(), dt, degree };
-        let Some((p, rss)) = fit_sinusoid(&s, omega_lo, omega_hi) else { continue };
+    let grid = sinusoid_grid(&s, background.degree(), omega_lo, omega_hi);
+    let mut chosen: Option<(usize, [f64; 2], f64)> = None;
+    for (degree, &start) in (1..=background.degree()).zip(&grid) {
+        let Some((p, rss)) = fit_sinusoid(&s, degree, start) else { continue };
         match &chosen {
             Some((_, _, best)) if rss * TERM_RATIO > *best => break,
-            _ => chosen = Some((s, p, rss)),
+            _ => chosen = Some((degree, p, rss)),
         }
     }
-    let Some((s, p, rss_mode)) = chosen else { return Err(NoMode::NoFit) };
+    let Some((degree, p, rss_mode)) = chosen else { return Err(NoMode::NoFit) };
     let (sigma, omega) = (p[0], p[1].abs());
-    let Some((_, [ca, cb])) = project(&s, &sinusoid(sigma, omega)) else { return Err(NoMode::NoFit) };
+    let mut cols = Columns::default();
+    cols.sinusoid(&s.t, sigma, omega);
+    let Some([ca, cb]) = project(&s, degree, &cols.c, &cols.d, &mut Vec::new()) else { return Err(NoMode::NoFit) };
     let omega_n = sigma.hypot(omega);
     // A box mean of e^{st} over [t, t + T] is e^{st}·(e^{sT} − 1)/(sT): undo that gain.
     let gain = if boxed {
@@ -430,11 +569,11 @@ pub fn dominant_mode(t: &[f64], y: &[f64], a: f64, b: f64, background: Backgroun
     }
     // A floor for exact fits: rounding of the normalised signal.
     let floor = 1e-24 * n as f64;
-    let ratio = (aperiodic_rss(&s, fitted_span) + floor) / (rss_mode + floor);
+    let ratio = (aperiodic_rss(&s, degree, fitted_span) + floor) / (rss_mode + floor);
     if ratio < APERIODIC_RATIO {
         return Err(NoMode::Aperiodic { damped_hz, ratio });
     }
-    let (yes, explained) = significant(&s, rss_mode, floor);
+    let (yes, explained) = significant(&s, degree, rss_mode, floor);
     if !yes {
         return Err(NoMode::Insignificant { damped_hz, explained });
     }
@@ -444,6 +583,10 @@ pub fn dominant_mode(t: &[f64], y: &[f64], a: f64, b: f64, background: Backgroun
     }
     Ok(mode)
 }
+
+#[cfg(test)]
+#[path = "oscillation_reference.rs"]
+mod reference;
 
 #[cfg(test)]
 mod tests {
@@ -540,5 +683,82 @@ mod tests {
         let y = vec![1.0; t.len()];
         let e = dominant_mode(&t, &y, 0.0, 1.0, Background::Ramp, 0.0).unwrap_err();
         assert!(e.to_string().contains("11 resampled points") && e.to_string().contains("needs 18"), "{e}");
+    }
+
+    /// Regression guard of the caching (issue 16): the cached fit gives the same bits as the fit
+    /// before it (`reference.rs`, kept verbatim) on modes of every frequency and damping the
+    /// search covers, on straight, curved and cubic backgrounds and a governor's exponential, at
+    /// recorder rates from 1 kHz to 30 /s, over short and long spans (longer boxes), with and
+    /// without noise, and on aperiodic curves, flat and too short spans; the set reaches a mode and
+    /// the ways of not reporting one, so every branch's numbers are compared.
+    #[test]
+    fn the_cached_fit_gives_the_bits_of_the_fit_before_it() {
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut uniform = move || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut kinds = std::collections::BTreeSet::new();
+        let mut compared = 0;
+        for case in 0..90_u32 {
+            let fs = [1000.0, 500.0, 100.0, 50.0, 30.0][case as usize % 5];
+            let span = [1.0, 2.0, 3.0, 6.0, 12.0][(case / 5) as usize % 5];
+            let fn_hz = 0.3 + 6.0 * uniform();
+            let zeta = [0.01, 0.05, 0.2, 0.45, 0.7, 1.2][(case / 3) as usize % 6];
+            let amplitude = match case % 11 {
+                0 => 0.0,
+                5 => 0.05 * uniform(),
+                _ => 5.0 + 60.0 * uniform(),
+            };
+            let cubic = if case % 2 == 0 { 1.0 } else { 0.0 };
+            let (c1, c2, c3) = (60.0 * (uniform() - 0.5), 40.0 * (uniform() - 0.5), cubic * 10.0 * (uniform() - 0.5));
+            let noise = match case % 4 {
+                1 => 0.5 + 3.0 * uniform(),
+                3 if case % 9 == 0 => 0.3 * amplitude,
+                _ => 0.0,
+            };
+            let lag = case % 7 == 3;
+            let wn = 2.0 * PI * fn_hz;
+            let t: Vec<f64> = (0..=(span * fs) as usize).map(|i| i as f64 / fs).collect();
+            let mut gauss = || (0..12).map(|_| uniform()).sum::<f64>() - 6.0;
+            let y: Vec<f64> = t
+                .iter()
+                .map(|&x| {
+                    let u = x / span;
+                    let background = if lag {
+                        80.0 * (1.0 - (-x / 0.4).exp()) + c1 * u
+                    } else {
+                        126.0 + c1 * u + c2 * u * u + c3 * u * u * u
+                    };
+                    let mode = if zeta < 1.0 {
+                        amplitude * (-zeta * wn * x).exp() * (wn * (1.0 - zeta * zeta).sqrt() * x).cos()
+                    } else {
+                        amplitude * (1.0 - 1.5 * (-wn * x).exp() + 0.5 * (-3.0 * wn * x).exp())
+                    };
+                    background + mode + noise * gauss()
+                })
+                .collect();
+            let from = match case % 3 {
+                _ if case % 17 == 8 => span - 0.4,
+                2 => 0.1 * span,
+                _ => 0.0,
+            };
+            let y = if case % 19 == 4 { vec![y[0]; y.len()] } else { y };
+            for background in [Background::Ramp, Background::LoadStep] {
+                let new = dominant_mode(&t, &y, from, span, background, noise);
+                let old = reference::dominant_mode(&t, &y, from, span, background, noise);
+                assert_eq!(format!("{new:?}"), format!("{old:?}"), "case {case}, {background:?}, {fs}/s over {span} s");
+                kinds.insert(match &new {
+                    Ok(_) => "a mode".to_owned(),
+                    Err(why) => format!("{why:?}").split([' ', '{']).next().unwrap_or_default().to_owned(),
+                });
+                compared += 1;
+            }
+        }
+        assert_eq!(compared, 180);
+        // Every way out of the fit but the F-test (whose two sums every reported mode passes through).
+        for kind in ["a mode", "Aperiodic", "FewCycles", "NoFit", "Small", "TooFewPoints"] {
+            assert!(kinds.contains(kind), "the set reaches no {kind}: {kinds:?}");
+        }
     }
 }
