@@ -90,15 +90,30 @@ pub fn execute(cmd: Command, progress: &dyn Progress) -> Result<Outcome> {
             let formats = formats(&format);
             // scores.json alone draws no trace: each case keeps only its ends once scored.
             let keep = if formats == report::Formats::JSON_ONLY { runner::Keep::Scores } else { runner::Keep::Reports };
-            let run = runner::run_suite_keeping(&suite, keep)?;
-            reported(&run, out, formats)
+            // Each case's folder is written as soon as its batch is scored (the staging folder
+            // made at the first case, when the suite's id names the default folder), so the
+            // traces of a long suite are never all held at once.
+            let mut writer: Option<report::ReportWriter> = None;
+            let run = runner::run_suite_reporting(&suite, keep, &mut |run, case| {
+                let w = match &mut writer {
+                    Some(w) => w,
+                    None => writer.insert(report::ReportWriter::new(&report_folder(run, out.as_deref()), formats)?),
+                };
+                w.case(run, case)
+            })?;
+            let writer = match writer {
+                Some(w) => w,
+                None => report::ReportWriter::new(&report_folder(&run, out.as_deref()), formats)?,
+            };
+            let written = writer.finish(&run)?;
+            Ok(summarised(&run, &written))
         }
         Command::Score(args) => {
             if let Some(out) = &args.out {
                 report::write::check_report_target(out, report::SCORES_FILE)?;
             }
             let run = runner::score_recording(&score_request(&args)?)?;
-            reported(&run, args.out, formats(&args.format))
+            reported(&run, args.out.as_deref(), formats(&args.format))
         }
         Command::Check { baseline, scores, tolerances, junit, markdown } => {
             check_cmd(&baseline, &scores, tolerances.as_deref(), junit, markdown)
@@ -213,11 +228,20 @@ fn formats(selected: &[ReportFormat]) -> report::Formats {
 
 /// Writes a run's report folder (default `reports/<run id>/`) and returns the summary, with
 /// status 1 when a verdict fails.
-fn reported(run: &crate::results::SuiteRun, out: Option<PathBuf>, formats: report::Formats) -> Result<Outcome> {
-    let out = out.unwrap_or_else(|| Path::new("reports").join(&run.id));
-    let written = report::write_run(run, &out, formats)?;
-    let text = report::summary::summary(run) + &report::summary::footer(run, &written);
-    Ok(Outcome::text(text, if run.scorecard.pass { Status::Pass } else { Status::Fail }))
+fn reported(run: &crate::results::SuiteRun, out: Option<&Path>, formats: report::Formats) -> Result<Outcome> {
+    let written = report::write_run(run, &report_folder(run, out), formats)?;
+    Ok(summarised(run, &written))
+}
+
+/// The report folder of a run: `--out`, or `reports/<run id>/`.
+fn report_folder(run: &crate::results::SuiteRun, out: Option<&Path>) -> PathBuf {
+    out.map_or_else(|| Path::new("reports").join(&run.id), Path::to_owned)
+}
+
+/// The summary of a run whose report is in `written`, with status 1 when a verdict fails.
+fn summarised(run: &crate::results::SuiteRun, written: &Path) -> Outcome {
+    let text = report::summary::summary(run) + &report::summary::footer(run, written);
+    Outcome::text(text, if run.scorecard.pass { Status::Pass } else { Status::Fail })
 }
 
 fn write_creating_folders(path: &Path, text: &str) -> Result<()> {

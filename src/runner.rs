@@ -495,6 +495,27 @@ pub fn run_suite(suite_path: &Path) -> Result<SuiteRun> {
 
 /// [`run_suite`], keeping of each case's trace what `keep` asks for (the scores are the same).
 pub fn run_suite_keeping(suite_path: &Path, keep: Keep) -> Result<SuiteRun> {
+    run_cases(suite_path, keep, None)
+}
+
+/// What a caller does with each case of [`run_suite_reporting`] once it is scored: its reports,
+/// from the run so far (every input file and setting, the cases before it) and the case.
+pub type CaseReport<'a> = dyn FnMut(&SuiteRun, &CaseRun) -> Result<()> + 'a;
+
+/// Cases run at once per thread of the pool: the cases of a batch run in parallel, then are
+/// handed on in suite order, so at most this many traces per thread are held at a time.
+const BATCH_PER_THREAD: usize = 4;
+
+/// [`run_suite_keeping`], handing each case to `report` as soon as it and every case before it
+/// are scored, in suite order; after that the case keeps only the two ends of its trace. So a
+/// suite's case reports are written while it runs, and memory holds a batch of traces, not the
+/// suite's. The scores and what `report` is handed are the same as [`run_suite_keeping`]'s, on
+/// any number of threads; an error of `report` ends the run.
+pub fn run_suite_reporting(suite_path: &Path, keep: Keep, report: &mut CaseReport<'_>) -> Result<SuiteRun> {
+    run_cases(suite_path, keep, Some(report))
+}
+
+fn run_cases(suite_path: &Path, keep: Keep, mut report: Option<&mut CaseReport<'_>>) -> Result<SuiteRun> {
     use rayon::prelude::*;
     let (suite, sha) = load_hashed::<SuiteFile>(suite_path)?;
     let mut inputs: Vec<InputFile> = Vec::new();
@@ -554,40 +575,51 @@ pub fn run_suite_keeping(suite_path: &Path, keep: Keep) -> Result<SuiteRun> {
             });
         }
     }
-    let done: Vec<Result<Finished>> = pending.par_iter().map(|c| run_case(c, &suite, suite_path, keep)).collect();
-    let mut cases: Vec<CaseRun> = Vec::with_capacity(done.len());
-    let mut full: Vec<Option<FullFrequency>> = Vec::with_capacity(done.len());
-    for d in done {
-        let d = d?;
-        cases.push(d.run);
-        full.push(d.full);
-    }
-    if let Some(e) = load_error {
-        return Err(e);
-    }
-    let scorecard = Scorecard {
-        tool: tool_info(),
-        suite: suite.id.clone(),
-        pass: cases.iter().all(|c| c.score.pass),
-        cases: cases.iter().map(|c| c.score.clone()).collect(),
-        comparisons: reference_comparisons(
-            &cases,
-            &full,
-            &pending.iter().map(|c| &c.profile).collect::<Vec<_>>(),
-            suite.solver.step_s,
-        ),
-    };
-    Ok(SuiteRun {
-        id: suite.id,
-        title: suite.title,
+    // The run so far: everything but the cases is known once the files are loaded.
+    let mut run = SuiteRun {
+        id: suite.id.clone(),
+        title: suite.title.clone(),
         suite_path: Some(suite_path.to_owned()),
         step_s: Some(suite.solver.step_s),
         trace_interval_s: suite.report.trace_interval_s,
         thresholds: suite.thresholds,
-        scorecard,
-        cases,
+        scorecard: Scorecard {
+            tool: tool_info(),
+            suite: suite.id.clone(),
+            pass: true,
+            cases: Vec::new(),
+            comparisons: Vec::new(),
+        },
+        cases: Vec::with_capacity(pending.len()),
         inputs,
-    })
+    };
+    let mut full: Vec<Option<FullFrequency>> = Vec::with_capacity(pending.len());
+    // Without a report to hand the cases to, every case at once; with one, batch by batch.
+    let batch = if report.is_some() { BATCH_PER_THREAD * rayon::current_num_threads() } else { pending.len() };
+    for chunk in pending.chunks(batch.max(1)) {
+        let done: Vec<Result<Finished>> = chunk.par_iter().map(|c| run_case(c, &suite, suite_path, keep)).collect();
+        for d in done {
+            let Finished { run: mut case, full: f } = d?;
+            if let Some(report) = report.as_mut() {
+                report(&run, &case)?;
+                case.trace = thin_trace(case.trace, usize::MAX);
+            }
+            run.cases.push(case);
+            full.push(f);
+        }
+    }
+    if let Some(e) = load_error {
+        return Err(e);
+    }
+    run.scorecard.pass = run.cases.iter().all(|c| c.score.pass);
+    run.scorecard.cases = run.cases.iter().map(|c| c.score.clone()).collect();
+    run.scorecard.comparisons = reference_comparisons(
+        &run.cases,
+        &full,
+        &pending.iter().map(|c| &c.profile).collect::<Vec<_>>(),
+        suite.solver.step_s,
+    );
+    Ok(run)
 }
 
 /// What `score` needs: a recording, the unit it is of, and how to read and window it. Neutral

@@ -24,7 +24,7 @@ pub mod svg;
 pub mod write;
 
 use crate::error::{Error, Result};
-use crate::results::SuiteRun;
+use crate::results::{CaseRun, SuiteRun};
 use std::path::{Path, PathBuf};
 pub use write::{write_atomic, write_file, StagedDir, MANIFEST_FILE};
 
@@ -59,16 +59,50 @@ fn render_error(path: &Path, e: &plot::PlotError) -> Error {
 /// Writes a run's report folder: into a staging folder, moved into place when every file is
 /// written. On any error the staging folder is removed and an earlier report stays as it was.
 pub fn write_run(run: &SuiteRun, out: &Path, formats: Formats) -> Result<PathBuf> {
-    let staged = StagedDir::new(out)?;
-    let suite_plot = (formats.png || formats.html).then(|| plot::SuitePlot::new(run));
-    let provenance = formats.html.then(|| html::Provenance::of(run));
-    let mut canvas = Vec::new();
+    let mut writer = ReportWriter::new(out, formats)?;
     for case in &run.cases {
+        writer.case(run, case)?;
+    }
+    writer.finish(run)
+}
+
+/// A report folder written case by case: [`ReportWriter::case`] writes a case's folder (its
+/// trace.csv, response.png and page) as soon as the case is scored, so its trace can be let go,
+/// and [`ReportWriter::finish`] the suite's files and scores.json, then moves the staged folder
+/// into place. The files are the same, byte for byte, as [`write_run`]'s of the finished run.
+/// Dropped without `finish` (an error), the staging folder is removed and an earlier report
+/// stays as it was.
+pub struct ReportWriter {
+    staged: StagedDir,
+    formats: Formats,
+    /// Where the run's results came from, taken from the run when its first page is written
+    /// (the input files and settings are complete before any case runs).
+    provenance: Option<html::Provenance>,
+    /// The raster reused by every PNG.
+    canvas: Vec<u8>,
+}
+
+impl ReportWriter {
+    /// Stages the report folder `out` (refused as [`StagedDir::new`] refuses).
+    pub fn new(out: &Path, formats: Formats) -> Result<Self> {
+        Ok(Self { staged: StagedDir::new(out)?, formats, provenance: None, canvas: Vec::new() })
+    }
+
+    fn provenance(&mut self, run: &SuiteRun) -> Option<&html::Provenance> {
+        if self.formats.html && self.provenance.is_none() {
+            self.provenance = Some(html::Provenance::of(run));
+        }
+        self.provenance.as_ref()
+    }
+
+    /// Writes the folder of one case of `run` (none for `--format json`).
+    pub fn case(&mut self, run: &SuiteRun, case: &CaseRun) -> Result<()> {
+        let formats = self.formats;
         // A case folder only holds case files: none for `--format json`.
         if !(formats.csv || formats.png || formats.html) {
-            continue;
+            return Ok(());
         }
-        let dir = staged.subdir(Path::new(&case.score.id))?;
+        let dir = self.staged.subdir(Path::new(&case.score.id))?;
         if formats.csv {
             // The runner keeps a suite case's trace at `trace_interval_s` already; without one, a
             // long trace (a recording, a long run) is thinned to `csv::MAX_TRACE_CELLS` numbers.
@@ -79,33 +113,44 @@ pub fn write_run(run: &SuiteRun, out: &Path, formats: Formats) -> Result<PathBuf
             let path = dir.join(RESPONSE_PNG);
             let chart = plot::Chart::Case(Box::new(plot::CasePlot::new(case).map_err(|e| render_error(&path, &e))?));
             if formats.png {
-                write_atomic(&path, &png::render_on(&chart, &mut canvas).map_err(|e| render_error(&path, &e))?)?;
+                let png = png::render_on(&chart, &mut self.canvas).map_err(|e| render_error(&path, &e))?;
+                write_atomic(&path, &png)?;
             }
-            if let Some(prov) = &provenance {
+            if let Some(prov) = self.provenance(run) {
                 let page = dir.join(PAGE_FILE);
                 let svg = svg::render(&chart).map_err(|e| render_error(&page, &e))?;
                 write_atomic(&page, html::case_page(run, case, &svg, prov).as_bytes())?;
             }
         }
+        Ok(())
     }
-    if let Some(sp) = suite_plot {
-        let lin = plot::Chart::Linearity(sp.clone());
-        let tau = plot::Chart::TauEff(sp);
-        if formats.png {
-            for (chart, name) in [(&lin, LINEARITY_PNG), (&tau, TAU_PNG)] {
-                let path = staged.path().join(name);
-                write_atomic(&path, &png::render_on(chart, &mut canvas).map_err(|e| render_error(&path, &e))?)?;
+
+    /// Writes the suite's charts and page and scores.json of the finished `run`, whose cases have
+    /// each been written by [`ReportWriter::case`] (their traces are not read again), and moves
+    /// the folder into place.
+    pub fn finish(mut self, run: &SuiteRun) -> Result<PathBuf> {
+        let formats = self.formats;
+        if formats.png || formats.html {
+            let sp = plot::SuitePlot::new(run);
+            let lin = plot::Chart::Linearity(sp.clone());
+            let tau = plot::Chart::TauEff(sp);
+            if formats.png {
+                for (chart, name) in [(&lin, LINEARITY_PNG), (&tau, TAU_PNG)] {
+                    let path = self.staged.path().join(name);
+                    let png = png::render_on(chart, &mut self.canvas).map_err(|e| render_error(&path, &e))?;
+                    write_atomic(&path, &png)?;
+                }
+            }
+            let page = self.staged.path().join(PAGE_FILE);
+            if let Some(prov) = self.provenance(run) {
+                let lin_svg = svg::render(&lin).map_err(|e| render_error(&page, &e))?;
+                let tau_svg = svg::render(&tau).map_err(|e| render_error(&page, &e))?;
+                write_atomic(&page, html::index_page(run, &lin_svg, &tau_svg, prov).as_bytes())?;
             }
         }
-        if let Some(prov) = &provenance {
-            let page = staged.path().join(PAGE_FILE);
-            let lin_svg = svg::render(&lin).map_err(|e| render_error(&page, &e))?;
-            let tau_svg = svg::render(&tau).map_err(|e| render_error(&page, &e))?;
-            write_atomic(&page, html::index_page(run, &lin_svg, &tau_svg, prov).as_bytes())?;
-        }
+        write_atomic(&self.staged.path().join(SCORES_FILE), json::to_string(&run.scorecard).as_bytes())?;
+        self.staged.commit()
     }
-    write_atomic(&staged.path().join(SCORES_FILE), json::to_string(&run.scorecard).as_bytes())?;
-    staged.commit()
 }
 
 /// A non-finite number written as text: `NaN`, `inf` or `Infinity` followed by a unit (` MW`, ` Hz`,

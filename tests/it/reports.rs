@@ -749,6 +749,65 @@ fn a_suite_on_one_thread_and_on_several_writes_the_same_bytes() {
 }
 
 #[test]
+fn the_report_written_case_by_case_is_the_report_of_the_finished_run() {
+    // `run` writes each case's folder as soon as its batch is scored and lets its trace go
+    // (issue 16: memory that does not grow with the suite); the folder must be the one written
+    // from the whole run at the end, byte for byte. Six cases on one thread: batches of 4 and 2,
+    // a load-step comparison across the batches.
+    let tmp = tempfile::tempdir().unwrap();
+    let suite = tmp.path().join("s.toml");
+    let b = root().join("test-profiles");
+    let mut text = "id = \"streamed\"\ntitle = \"t\"\n[report]\ntrace_interval_s = 0.01\n".to_owned();
+    for unit in ["frades2-fixed-speed", "frades2-dfim-kd8", "frades2-dfim-kd4"] {
+        let (unit, island, ramp) = (
+            b.join(format!("units/{unit}.toml")),
+            b.join("profiles/island-load-plus20.toml"),
+            b.join("profiles/rocof-1hz-1s.toml"),
+        );
+        let lines = [
+            format!("unit = \"{}\"", unit.display()),
+            format!("profiles = [\"{}\", \"{}\"]", island.display(), ramp.display()),
+        ];
+        text += "[[case]]\n";
+        text += &lines.join("\n");
+        text += "\n";
+    }
+    std::fs::write(&suite, text).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let whole = pool.install(|| inertia_score::runner::run_suite(&suite)).unwrap();
+    report::write_run(&whole, &tmp.path().join("whole"), Formats::ALL).unwrap();
+    let streamed_out = tmp.path().join("streamed");
+    let mut writer = report::ReportWriter::new(&streamed_out, Formats::ALL).unwrap();
+    let mut handed = Vec::new();
+    let streamed = pool
+        .install(|| {
+            inertia_score::runner::run_suite_reporting(
+                &suite,
+                inertia_score::runner::Keep::Reports,
+                &mut |run, case| {
+                    // The run so far: the cases before this one, every input file already.
+                    assert_eq!(run.cases.len(), handed.len());
+                    assert_eq!(run.inputs.len(), whole.inputs.len());
+                    handed.push(case.score.id.clone());
+                    writer.case(run, case)
+                },
+            )
+        })
+        .unwrap();
+    writer.finish(&streamed).unwrap();
+    assert_eq!(handed, whole.cases.iter().map(|c| c.score.id.clone()).collect::<Vec<_>>(), "in suite order");
+    assert_eq!(streamed.scorecard.comparisons.len(), 2, "both DFIM units against the machine on the load step");
+    // Once written, a case keeps the two ends of its trace only.
+    assert!(streamed.cases.iter().all(|c| c.trace.len() == 2));
+    let (a, b) = (folder_bytes(&tmp.path().join("whole")), folder_bytes(&streamed_out));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    assert_eq!(a.len(), 6 * 3 + 5, "three files a case; the suite's two charts, page, scores.json and manifest");
+    for (path, bytes) in &a {
+        assert!(bytes == &b[path], "{} differs between the whole run's report and the streamed one", path.display());
+    }
+}
+
+#[test]
 fn the_first_error_in_suite_order_is_reported_though_later_cases_run_alongside() {
     // The first case cannot be built (a grid smaller than the unit), the second names a profile
     // that does not exist: run one after another, the first case's error came first.
