@@ -97,6 +97,7 @@ pub fn metric_label(name: &str) -> (&'static str, &'static str) {
         "ffr_support_s" => ("FFR support at full power", "s"),
         "ffr_deactivation_pu_per_s" => ("FFR withdrawal rate, of the capacity per second", "1/s"),
         "ffr_second_dip_pu" => ("dip below the pre-event power after the support", "pu"),
+        "ffr_energy_loss_ratio" => ("energy lost after the support over the extra energy (DS3)", "—"),
         "store_limited_s" => ("time the store was empty or full", "s"),
         "withstand_margin_use" => ("largest use of the speed or energy margin", "—"),
         _ => inertia_metrics::scorecard::MetricInfo::of(name).map_or(("", ""), |m| (m.label, m.unit)),

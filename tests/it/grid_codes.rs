@@ -309,6 +309,49 @@ fn ffr_family_times_activation_and_support_against_the_requirement() {
     assert_eq!(verdict(&fast, "ffr_second_dip_pu"), (Some(0.0), true));
 }
 
+/// EirGrid DS3's energy rule (grid-codes.md §5.1, ✔): the extra energy of T + 2–10 s must be
+/// greater than any energy lost below the pre-event power in T + 10–20 s.
+#[test]
+fn ffr_family_judges_ds3_s_energy_rule() {
+    let req = FfrRequirement {
+        trigger_deviation_hz: Some(-0.4),
+        activation_s: 2.0,
+        support_s: 8.0,
+        energy_windows_s: Some([2.0, 10.0, 20.0]),
+        ..FfrRequirement::default()
+    };
+    // Held at 10 MW to T + 10 s, then back to the pre-event power at 10 %/s: nothing is lost.
+    let held = ffr_trace(0.94, 10.0);
+    let s = ffr_verdicts(&held, req);
+    assert_eq!(verdict(&s, "ffr_energy_loss_ratio"), (Some(0.0), true));
+    // The same response recovering 6 MW below the pre-event power over T + 10–20 s: 8 s × 10 MW
+    // of extra energy (≈ 80 MWs, less the ramp) against 10 s × 6 MW = 60 MWs lost passes;
+    // 9 MW below (90 MWs) fails.
+    let recovering = |deficit_mw: f64| {
+        let t = held.time_s().to_vec();
+        let trig = 1.04; // the step crosses −0.4 Hz 40 ms after it starts
+        let p: Vec<f64> = t
+            .iter()
+            .zip(held.power_mw())
+            .map(|(&x, &p)| if x > trig + 10.0 && x <= trig + 20.0 { 50.0 - deficit_mw } else { p })
+            .collect();
+        Trace::new(t, held.frequency_hz().to_vec(), p).unwrap()
+    };
+    let (ratio, pass) = verdict(&ffr_verdicts(&recovering(6.0), req), "ffr_energy_loss_ratio");
+    assert!(pass && ratio.unwrap() > 0.7 && ratio.unwrap() < 0.8, "{ratio:?}");
+    let (ratio, pass) = verdict(&ffr_verdicts(&recovering(9.0), req), "ffr_energy_loss_ratio");
+    assert!(!pass && ratio.unwrap() > 1.05 && ratio.unwrap() < 1.2, "{ratio:?}");
+    // A record that ends before T + 20 s cannot show it: null, which fails.
+    let n = held.time_s().partition_point(|&x| x < 15.0);
+    let short =
+        Trace::new(held.time_s()[..n].to_vec(), held.frequency_hz()[..n].to_vec(), held.power_mw()[..n].to_vec())
+            .unwrap();
+    let s = ffr_verdicts(&short, req);
+    assert_eq!(verdict(&s, "ffr_energy_loss_ratio"), (None, false));
+    let notes = &s.family.as_ref().unwrap().notes;
+    assert!(notes.iter().any(|n| n.contains("before T + 20 s")), "{notes:?}");
+}
+
 /// A file's text without the lines that start with `key`.
 fn without(text: &str, key: &str) -> String {
     text.lines().filter(|l| !l.starts_with(key)).flat_map(|l| [l, "\n"]).collect()

@@ -34,6 +34,19 @@ pub struct FfrRequirement {
     pub max_deactivation_pu_per_s: f64,
     /// Largest dip below the pre-event power after the support, pu of the unit's rating.
     pub max_second_dip_pu: f64,
+    /// EirGrid DS3's energy rule, `[a, b, c]` s after the trigger: the extra energy over
+    /// `[T + a, T + b]` must be greater than any energy lost over `[T + b, T + c]` (DS3: `[2, 10,
+    /// 20]`). Absent: not judged.
+    #[serde(deserialize_with = "opt_triple")]
+    pub energy_windows_s: Option<[f64; 3]>,
+}
+
+/// Three numbers, refusing any other count (serde's array impl would drop extra elements).
+fn opt_triple<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
+    let v = Vec::<f64>::deserialize(d)?;
+    <[f64; 3]>::try_from(v.as_slice())
+        .map(Some)
+        .map_err(|_| serde::de::Error::custom(format!("expected 3 times [a, b, c] in s, got {} numbers", v.len())))
 }
 
 impl Default for FfrRequirement {
@@ -47,6 +60,7 @@ impl Default for FfrRequirement {
             support_fast_deactivation_s: 30.0,
             max_deactivation_pu_per_s: 0.2,
             max_second_dip_pu: 0.2,
+            energy_windows_s: None,
         }
     }
 }
@@ -64,6 +78,11 @@ impl FfrRequirement {
         check("support_fast_deactivation_s", self.support_fast_deactivation_s, 0.0, 3600.0);
         check("max_deactivation_pu_per_s", self.max_deactivation_pu_per_s, 0.0, 1000.0);
         check("max_second_dip_pu", self.max_second_dip_pu, 0.0, 10.0);
+        if let Some(w) = self.energy_windows_s {
+            if !(w.iter().all(|x| x.is_finite()) && 0.0 <= w[0] && w[0] < w[1] && w[1] < w[2] && w[2] <= 3600.0) {
+                out.push(("energy_windows_s", format!("must be increasing times in [0, 3600] s, got {w:?}")));
+            }
+        }
         if let Some(t) = self.trigger_deviation_hz {
             if !(t.is_finite() && t != 0.0 && t.abs() <= 10.0) {
                 out.push(("trigger_deviation_hz", format!("must be non-zero and within ±10 Hz, got {t}")));
@@ -210,7 +229,57 @@ pub fn verdicts(
         ));
     }
     verdicts.push(Verdict::new("ffr_second_dip_pu", None, m.second_dip_pu, Comparison::AtMost, req.max_second_dip_pu));
+    if let Some(w) = req.energy_windows_s {
+        let ratio = energy_loss_ratio(trace, p0, trigger, m.trigger_s, w, &mut notes);
+        verdicts.push(Verdict::new("ffr_energy_loss_ratio", None, ratio, Comparison::Below, 1.0));
+    }
     (verdicts, notes)
+}
+
+/// DS3's energy rule as a ratio: the energy lost below the pre-event power over `[T + w₁, T + w₂]`
+/// (none when the unit stays above it) over the extra energy of `[T + w₀, T + w₁]`; the rule holds
+/// below 1. `None` (which fails) when the trigger is never reached, the record ends before
+/// `T + w₂`, or there is no extra energy.
+fn energy_loss_ratio(
+    trace: &Trace,
+    p0_mw: f64,
+    trigger_hz: f64,
+    trigger_s: Option<f64>,
+    w: [f64; 3],
+    notes: &mut Vec<String>,
+) -> Option<f64> {
+    use crate::numfmt::num;
+    let ts = trigger_s?;
+    let t = trace.time_s();
+    let end = t[t.len() - 1];
+    if ts + w[2] > end {
+        notes.push(format!(
+            "ffr_energy_loss_ratio: the record ends at {} s, before T + {} s = {} s",
+            num(end),
+            num(w[2]),
+            num(ts + w[2])
+        ));
+        return None;
+    }
+    let sign = if trigger_hz < 0.0 { 1.0 } else { -1.0 };
+    let dp: Vec<f64> = trace.power_mw().iter().map(|p| sign * (p - p0_mw)).collect();
+    let extra = crate::numeric::integrate(t, &dp, ts + w[0], ts + w[1]);
+    let lost = (-crate::numeric::integrate(t, &dp, ts + w[1], ts + w[2])).max(0.0);
+    notes.push(format!(
+        "energy: {} MWs extra over T + {}–{} s, {} MWs lost over T + {}–{} s",
+        num(extra),
+        num(w[0]),
+        num(w[1]),
+        num(lost),
+        num(w[1]),
+        num(w[2])
+    ));
+    if extra > 0.0 {
+        finite(lost / extra)
+    } else {
+        notes.push("ffr_energy_loss_ratio: no extra energy in the support window".into());
+        None
+    }
 }
 
 #[cfg(test)]
