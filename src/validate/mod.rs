@@ -11,7 +11,8 @@ pub mod render;
 pub mod thresholds;
 pub mod windows;
 
-use crate::config::{load_hashed, ProfileFile, Technology, UnitFile};
+use crate::config::profile::{InfiniteGrid, WindowsFrom};
+use crate::config::{load_hashed, GridSection, ProfileFile, Technology, UnitFile};
 use crate::error::{num, Error, Problem, Result};
 use crate::import::{self, Bases, ImportOptions};
 use crate::model::build_case;
@@ -209,27 +210,25 @@ pub fn centred_average(t: &[f64], y: &[f64], width_s: f64) -> Vec<f64> {
 pub fn recorded_profile(id: &str, trace: &Trace, nominal_frequency_hz: f64, source: &Path) -> Result<ProfileFile> {
     let t = trace.time_s();
     let f = centred_average(t, trace.frequency_hz(), SMOOTHING_S);
-    let points: Vec<toml::Value> = t
-        .iter()
-        .zip(&f)
-        .map(|(&t, &f)| toml::Value::Array(vec![t.into(), (f - nominal_frequency_hz).into()]))
-        .collect();
-    let mut grid = toml::Table::new();
-    grid.insert("kind".into(), "infinite".into());
-    grid.insert("deviation_hz".into(), toml::Value::Array(points));
-    grid.insert("windows_from".into(), "detection".into());
-    let mut doc = toml::Table::new();
-    doc.insert("id".into(), id.into());
-    doc.insert("title".into(), format!("the frequency recorded in {}", source.display()).into());
-    doc.insert("source".into(), source.display().to_string().into());
-    doc.insert("duration_s".into(), (t[t.len() - 1] - t[0]).into());
-    doc.insert("nominal_frequency_hz".into(), nominal_frequency_hz.into());
-    doc.insert("grid".into(), toml::Value::Table(grid));
-    let profile: ProfileFile = toml::Value::Table(doc).try_into().map_err(|e: toml::de::Error| Error::Parse {
-        path: source.to_owned(),
-        kind: "recording",
-        message: e.message().to_owned(),
-    })?;
+    let deviation_hz: Vec<[f64; 2]> = t.iter().zip(&f).map(|(&t, &f)| [t, f - nominal_frequency_hz]).collect();
+    let profile = ProfileFile {
+        id: id.to_owned(),
+        title: format!("the frequency recorded in {}", source.display()),
+        source: source.display().to_string(),
+        duration_s: t[t.len() - 1] - t[0],
+        nominal_frequency_hz: Some(nominal_frequency_hz),
+        grid: GridSection::Infinite(InfiniteGrid {
+            deviation_hz,
+            recording: None,
+            windows_from: Some(WindowsFrom::Detection),
+            scr: None,
+            x_over_r: None,
+        }),
+        window: None,
+        clause: None,
+        confidence: None,
+        requirement: None,
+    };
     let problems: Vec<Problem> = profile
         .problems()
         .into_iter()
