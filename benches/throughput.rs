@@ -170,18 +170,14 @@ fn suite(b: Bencher, formats: Formats) {
     });
 }
 
-/// Sweep throughput in cases/s on a rayon pool of 1 and 2 threads: 8 grid points of the
-/// fixed-speed case (4 damping ratios × 2 RoCoFs), 10 s each.
-#[divan::bench(args = [1, 2], sample_count = 10)]
-fn sweep_cases_per_second(b: Bencher, threads: usize) {
+/// A sweep of 8 ten-second grid points of `unit` on the 2 Hz/s ramp, timed in cases/s on a rayon
+/// pool of `threads`.
+fn bench_sweep(b: Bencher, threads: usize, unit: &str, params: [&str; 3]) {
     let spec = SweepSpec {
-        unit_path: profiles().join("units/frades2-fixed-speed.toml"),
+        unit_path: profiles().join(unit),
         profile_path: profiles().join("profiles/rocof-2hz-1s.toml"),
         step_s: STEP_S,
-        params: ["machine.damping_ratio=0.1,0.15,0.2,0.25", "rocof=1,2", "profile.duration_s=10"]
-            .iter()
-            .map(|p| Param::parse(p).expect("valid parameter"))
-            .collect(),
+        params: params.iter().map(|p| Param::parse(p).expect("valid parameter")).collect(),
         metrics: Vec::new(),
         heatmap: None,
     };
@@ -189,23 +185,24 @@ fn sweep_cases_per_second(b: Bencher, threads: usize) {
         .bench(|| inertia_score::sweep::run(&spec, None, Some(threads), &|| {}).expect("sweep runs"));
 }
 
-/// The issue-16 sweep target (≥ 100 000 ten-second DFIM cases per minute on 2 threads): 8 grid
-/// points of the DFIM case (4 values of K_d × 2 RoCoFs), 10 s each, on 1 and 2 threads.
+/// Sweep throughput in cases/s on 1 and 2 threads: the fixed-speed case, 4 damping ratios × 2
+/// RoCoFs.
+#[divan::bench(args = [1, 2], sample_count = 10)]
+fn sweep_cases_per_second(b: Bencher, threads: usize) {
+    let params = ["machine.damping_ratio=0.1,0.15,0.2,0.25", "rocof=1,2", "profile.duration_s=10"];
+    bench_sweep(b, threads, "units/frades2-fixed-speed.toml", params);
+}
+
+/// The issue-16 sweep target (≥ 100 000 ten-second DFIM cases per minute on 2 threads): the DFIM
+/// case, 4 values of K_d × 2 RoCoFs, on 1 and 2 threads.
 #[divan::bench(args = [1, 2], sample_count = 10)]
 fn sweep_dfim_cases_per_second(b: Bencher, threads: usize) {
-    let spec = SweepSpec {
-        unit_path: profiles().join("units/frades2-dfim-kd8.toml"),
-        profile_path: profiles().join("profiles/rocof-2hz-1s.toml"),
-        step_s: STEP_S,
-        params: ["controller.kd_s=2,4,6,8", "rocof=1,2", "profile.duration_s=10"]
-            .iter()
-            .map(|p| Param::parse(p).expect("valid parameter"))
-            .collect(),
-        metrics: Vec::new(),
-        heatmap: None,
-    };
-    b.counter(ItemsCount::new(8_usize))
-        .bench(|| inertia_score::sweep::run(&spec, None, Some(threads), &|| {}).expect("sweep runs"));
+    bench_sweep(
+        b,
+        threads,
+        "units/frades2-dfim-kd8.toml",
+        ["controller.kd_s=2,4,6,8", "rocof=1,2", "profile.duration_s=10"],
+    );
 }
 
 /// A 1-hour recording at 50 samples/s (180 000 rows): 5 mHz frequency noise and 1 % power noise,
