@@ -15,7 +15,7 @@
 //! Every segment of the fit whose slope reaches the threshold is a [`Window`] of kind `Ramp`, so
 //! a down-then-up event gives two windows sharing their middle breakpoint, like the profile.
 
-use crate::numeric::{median_in_place, median_step, noise_sigma, solve_dense};
+use crate::numeric::{median_in_place, noise_sigma, solve_dense};
 use crate::scorecard::DetectedEvent;
 use crate::trace::Trace;
 use crate::window::{Window, WindowKind};
@@ -101,15 +101,15 @@ pub fn sliding_rocof(t: &[f64], y: &[f64], window_s: f64) -> Vec<Option<f64>> {
 
 /// A sliding RoCoF window of `window_s`, widened on a coarse record to hold at least three
 /// samples (two sample periods), so a 1 sample/s recording still has a RoCoF.
-pub fn effective_window_s(t: &[f64], window_s: f64) -> f64 {
-    window_s.max(2.0 * median_step(t))
+pub fn effective_window_s(median_step_s: f64, window_s: f64) -> f64 {
+    window_s.max(2.0 * median_step_s)
 }
 
 /// The length of the sliding RoCoF window that places an event's onset: the shorter grid-code
 /// window (250 ms), or three samples on a coarse record. It is also the guard between the
 /// onset and the pre-event interval.
-pub fn onset_window_s(t: &[f64]) -> f64 {
-    effective_window_s(t, ROCOF_WINDOWS_S[0])
+pub fn onset_window_s(trace: &Trace) -> f64 {
+    effective_window_s(trace.median_step_s(), ROCOF_WINDOWS_S[0])
 }
 
 /// The onset of the event whose first window starts at `start_s`: going back from the window's
@@ -126,8 +126,8 @@ pub fn onset_before(trace: &Trace, start_s: f64, rocof_hz_per_s: f64) -> f64 {
     }
     let t = trace.time_s();
     let f = trace.frequency_hz();
-    let w = onset_window_s(t);
-    let dt = median_step(t);
+    let w = onset_window_s(trace);
+    let dt = trace.median_step_s();
     let samples = if dt > 0.0 { (w / dt).floor() + 1.0 } else { 2.0 };
     let sigma_rocof = noise_sigma(f) * (12.0 / (samples * w * w)).sqrt();
     let threshold = (ONSET_NOISE_FACTOR * sigma_rocof).max(ONSET_MIN_FRACTION * rocof_hz_per_s.abs());
@@ -171,7 +171,7 @@ fn onset_on_quiet_noise(trace: &Trace, start_s: f64, rocof_hz_per_s: f64) -> Opt
     if !(r_abs > 0.0) || start_s - QUIET_FROM_S < t[0] {
         return None;
     }
-    let w0 = onset_window_s(t);
+    let w0 = onset_window_s(trace);
     for k in [1.0, 2.0, 4.0, 8.0] {
         let w = k * w0;
         let lo = t.partition_point(|&x| x < start_s - QUIET_FROM_S - w);
@@ -349,10 +349,11 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
         return (Vec::new(), Vec::new());
     }
     // The grid-code windows, widened to three samples on a coarse record.
-    let short = effective_window_s(t, ROCOF_WINDOWS_S[0]);
-    let margin = FIT_MARGIN_S.max(effective_window_s(t, ROCOF_WINDOWS_S[1]));
+    let step = trace.median_step_s();
+    let short = effective_window_s(step, ROCOF_WINDOWS_S[0]);
+    let margin = FIT_MARGIN_S.max(effective_window_s(step, ROCOF_WINDOWS_S[1]));
     let r250 = sliding_rocof(t, f, short);
-    let r500 = sliding_rocof(t, f, effective_window_s(t, ROCOF_WINDOWS_S[1]));
+    let r500 = sliding_rocof(t, f, effective_window_s(step, ROCOF_WINDOWS_S[1]));
 
     // Runs of one sign where the 500 ms RoCoF reaches the threshold.
     let mut runs: Vec<(usize, usize, f64)> = Vec::new();

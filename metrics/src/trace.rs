@@ -22,6 +22,8 @@ pub struct Trace {
     power_mw: Vec<f64>,
     speed_rpm: Option<Vec<f64>>,
     channels: Vec<Channel>,
+    /// The median sample step, s: computed once, asked for by every window's metrics.
+    step_s: f64,
 }
 
 /// Why a set of columns is not a usable trace. `row` is the 0-based sample index.
@@ -77,7 +79,8 @@ impl Trace {
         }
         check_channel(ch::FREQUENCY_HZ, &frequency_hz, n)?;
         check_channel(ch::POWER_MW, &power_mw, n)?;
-        Ok(Self { time_s, frequency_hz, power_mw, speed_rpm: None, channels: Vec::new() })
+        let step_s = crate::numeric::median_step(&time_s);
+        Ok(Self { time_s, frequency_hz, power_mw, speed_rpm: None, channels: Vec::new(), step_s })
     }
 
     /// Adds the rotor-speed column.
@@ -97,6 +100,11 @@ impl Trace {
 
     pub fn len(&self) -> usize {
         self.time_s.len()
+    }
+
+    /// The median step between samples, s ([`crate::numeric::median_step`] of the time column).
+    pub fn median_step_s(&self) -> f64 {
+        self.step_s
     }
 
     pub fn is_empty(&self) -> bool {

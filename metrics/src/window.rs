@@ -15,9 +15,7 @@
 
 use crate::channels as ch;
 use crate::detect::{onset_before, onset_window_s};
-use crate::numeric::{
-    finite, fit_interpolant, fit_line, integrate, interpolate, mean_over, median_step, sample_range, LineFit,
-};
+use crate::numeric::{finite, fit_interpolant, fit_line, integrate, interpolate, mean_over, sample_range, LineFit};
 use crate::oscillation::{dominant_mode, Background};
 use crate::predict::{eq7_fraction, linearised_dp};
 use crate::scorecard::{UnscoredWindow, WindowScore};
@@ -163,7 +161,7 @@ pub fn windows_from_deviation(points: &[[f64; 2]]) -> Vec<Window> {
 /// flatter, since the end samples weigh as much as the middle ones. Otherwise at the samples.
 pub fn window_fit(trace: &Trace, w: &Window) -> Option<LineFit> {
     let (t, f) = (trace.time_s(), trace.frequency_hz());
-    if is_coarse(t) {
+    if is_coarse(trace) {
         fit_interpolant(t, f, w.start_s, w.end_s)
     } else {
         fit_line(t, f, w.start_s, w.end_s)
@@ -171,8 +169,8 @@ pub fn window_fit(trace: &Trace, w: &Window) -> Option<LineFit> {
 }
 
 /// Whether a record is coarse: a median step of [`COARSE_STEP_S`] or more.
-fn is_coarse(t: &[f64]) -> bool {
-    median_step(t) >= COARSE_STEP_S
+fn is_coarse(trace: &Trace) -> bool {
+    trace.median_step_s() >= COARSE_STEP_S
 }
 
 /// The least-squares slope of the frequency over a window ([`window_fit`]), Hz/s: what decides
@@ -291,14 +289,14 @@ pub fn baseline(trace: &Trace, windows: &[Window]) -> Result<Baseline, BaselineE
     }
     let t = trace.time_s();
     let rocof = window_rocof(trace, &first).unwrap_or(0.0);
-    if is_coarse(t) {
+    if is_coarse(trace) {
         return coarse_baseline(trace, first.start_s, rocof);
     }
     let onset = onset_before(trace, first.start_s, rocof).min(first.start_s);
-    let b = onset - onset_window_s(t);
+    let b = onset - onset_window_s(trace);
     // A trace that starts less than that before the event keeps what it has (a profile may start
     // its event 0.5 s into the run), as long as two samples are left.
-    let wanted = b - PRE_EVENT_S.max(2.0 * median_step(t));
+    let wanted = b - PRE_EVENT_S.max(2.0 * trace.median_step_s());
     let a = wanted.max(t0);
     let inside = sample_range(t, a, b, true);
     if !(b > a) || inside.len() < 2 {
@@ -373,7 +371,7 @@ fn coarse_baseline(trace: &Trace, start_s: f64, rocof_hz_per_s: f64) -> Result<B
         frequency_hz: mean(trace.frequency_hz()),
         // The recorder's noise about a line through the samples of the reference's last two
         // sample periods.
-        power_noise_mw: rms_about_line(t, trace.power_mw(), b - 2.0 * median_step(t), b),
+        power_noise_mw: rms_about_line(t, trace.power_mw(), b - 2.0 * trace.median_step_s(), b),
     })
 }
 
@@ -650,8 +648,9 @@ pub fn integrate_held_back(t: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
 
 /// ∫P dt over the window: from the first sample that shows a load step's jump, held back on a
 /// coarse record ([`COARSE_STEP_S`], said in a note), trapezoidal otherwise.
-fn window_integral(t: &[f64], p: &[f64], step_sample: Option<usize>, w: &Window, notes: &mut Vec<String>) -> f64 {
-    let coarse = is_coarse(t);
+fn window_integral(trace: &Trace, step_sample: Option<usize>, w: &Window, notes: &mut Vec<String>) -> f64 {
+    let (t, p) = (trace.time_s(), trace.power_mw());
+    let coarse = is_coarse(trace);
     match step_sample {
         Some(j) => load_step_integral(t, p, j, w.start_s, w.end_s),
         None if coarse => {
@@ -659,7 +658,7 @@ fn window_integral(t: &[f64], p: &[f64], step_sample: Option<usize>, w: &Window,
                 "rocof_hz_per_s, mean_dp_mw: a coarse record (a sample every {} s): the frequency between two \
                  samples is read as their straight line, the RoCoF fitted to those lines over the window, and \
                  each power sample stands for the interval that ends at it",
-                crate::numfmt::num(median_step(t))
+                crate::numfmt::num(trace.median_step_s())
             ));
             integrate_held_back(t, p, w.start_s, w.end_s)
         }
@@ -693,7 +692,7 @@ pub fn score_window(
     };
     s.rocof_hz_per_s = rocof.and_then(finite);
 
-    let integral = window_integral(t, p, step_sample, w, &mut s.notes);
+    let integral = window_integral(trace, step_sample, w, &mut s.notes);
     let mean_dp = integral / len - base.power_mw;
     s.mean_dp_mw = finite(mean_dp + 0.0);
     s.energy_delivered_mj = finite(mean_dp * len + 0.0);

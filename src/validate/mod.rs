@@ -400,8 +400,11 @@ fn reconcile(
     th: &ThresholdTable,
     failures: &mut Vec<String>,
 ) -> Vec<InertiaResult> {
-    let rocof =
-        sliding_rocof(t, trace.frequency_hz(), effective_window_s(t, inertia_metrics::detect::ROCOF_WINDOWS_S[0]));
+    let rocof = sliding_rocof(
+        t,
+        trace.frequency_hz(),
+        effective_window_s(inertia_metrics::numeric::median_step(t), inertia_metrics::detect::ROCOF_WINDOWS_S[0]),
+    );
     let rocof_pu: Vec<Option<f64>> = rocof.iter().map(|r| r.map(|r| r / f0)).collect();
     let mut inertia = Vec::new();
     for (i, e) in events.iter().enumerate() {
