@@ -181,6 +181,19 @@ impl Trace {
 mod tests {
     use super::*;
 
+    /// The step measured at construction is the median of the time column's differences: a
+    /// change-only export's long holds and short bursts give the burst's step, not the mean.
+    #[test]
+    fn the_median_step_is_measured_once_from_the_time_column() {
+        let t = vec![0.0, 0.001, 0.002, 0.003, 20.0, 20.001, 20.002, 100.0];
+        let n = t.len();
+        let tr = Trace::new(t.clone(), vec![50.0; n], vec![0.0; n]).unwrap();
+        assert_eq!(tr.median_step_s(), crate::numeric::median_step(&t));
+        assert!((tr.median_step_s() - 0.001).abs() < 1e-12, "{}", tr.median_step_s());
+        let tr = tr.with_speed(vec![375.0; n]).unwrap().with_channel("x", vec![1.0; n]).unwrap();
+        assert!((tr.median_step_s() - 0.001).abs() < 1e-12, "kept by the builders");
+    }
+
     #[test]
     fn rejects_backwards_time_naming_the_sample() {
         let err = Trace::new(vec![0.0, 1.0, 0.5], vec![50.0; 3], vec![0.0; 3]).unwrap_err();
