@@ -13,7 +13,7 @@ use crate::error::{num, Error, Problem, Result};
 use crate::import::{self, quality, Bases, ImportOptions};
 use crate::model::{build_case, CaseModel, ROW_HEAD};
 use crate::results::{CaseRun, InputFile, SuiteRun};
-use crate::solver::{integrate_recorded, StepGrid};
+use crate::solver::{integrate_with, Method, StepGrid};
 use inertia_metrics::compare::{compare, ReferenceComparison};
 use inertia_metrics::detect::{detect_events, DetectOptions};
 use inertia_metrics::families::{self, rte::GridFormingDeclaration, CaseContext, Family, VerdictsSection};
@@ -83,6 +83,17 @@ pub fn simulate_model(
     profile: &ProfileFile,
     step_s: f64,
 ) -> std::result::Result<Trace, SimulationFailure> {
+    simulate_model_with(model, profile, step_s, Method::default())
+}
+
+/// [`simulate_model`] with the steps taken by `method` ([`Method::Rk4`]: RK4 at every step, the
+/// reference the default is checked against).
+pub fn simulate_model_with(
+    model: &mut dyn CaseModel,
+    profile: &ProfileFile,
+    step_s: f64,
+    method: Method,
+) -> std::result::Result<Trace, SimulationFailure> {
     let grid = StepGrid::new(profile.start_s(), profile.end_s(), step_s, &profile.breakpoints());
     let names = model.channel_names();
     let n = grid.len();
@@ -93,7 +104,7 @@ pub fn simulate_model(
     let mut extra: Vec<Vec<f64>> = names.iter().map(|_| Vec::with_capacity(n)).collect();
     let mut row = vec![0.0; ROW_HEAD + names.len()];
     let mut x = model.initial_state();
-    integrate_recorded(model, &mut x, &grid, &mut row, |_, ti, _, row| {
+    integrate_with(model, &mut x, &grid, &mut row, method, |_, ti, _, row| {
         t.push(ti);
         f.push(row[0]);
         p.push(row[1]);

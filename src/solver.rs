@@ -1,12 +1,29 @@
-//! The integrator: classical fixed-step RK4 (model-spec §11), generic over the model.
+//! The integrator: fixed-step RK4 (model-spec §11), with fourth-order Adams steps where their
+//! own error check says they are as good, generic over the model.
 //!
 //! Every breakpoint (profile kink, event time, window edge) is placed exactly on the step grid:
 //! the grid is laid segment by segment between breakpoints, each segment split into equal steps
 //! no longer than the nominal step. With breakpoints on multiples of the step (the usual case),
 //! every step is exactly the nominal one. Times are computed from the segment ends, never by
 //! accumulation, so the grid is the same on every run. Nothing allocates inside a step, and the
-//! trace is recorded from the first stage of each step ([`integrate_recorded`]): the signals of
-//! a state are computed by the one evaluation that also drives the step from it.
+//! trace is recorded from an evaluation the step needs anyway ([`integrate_recorded`]): the
+//! signals of a state are computed once, by the evaluation at that state.
+//!
+//! **Two methods, one answer.** RK4 evaluates the model four times a step. Away from the
+//! transients (the hold after a ramp, the slow waterway and governor: most of a case) the
+//! derivatives of the last steps already say where the state goes. There a step is predicted by
+//! fourth-order Adams–Bashforth from the last four derivatives (on equal steps, none across a
+//! breakpoint, a clamp or a discrete switch of the model: [`Dynamics::discrete_state`]), and the
+//! model is evaluated once, at the predicted end, with the recorder. The Adams–Moulton corrector
+//! through that evaluation gives Milne's estimate of the prediction's local error; when it is
+//! below [`AB_TOLERANCE`] × max(1, |x|) for every state, the prediction is the step and its
+//! evaluation the next step's first stage and trace row: one evaluation a step instead of
+//! four. Otherwise (a fast transient, a kink inside the step, the parasitic growth of a mode too
+//! fast for the Adams method's stability region) the step is RK4 from the same first stage, and
+//! the evaluation at the prediction is the only one wasted. The check is an evaluation at the
+//! step's end, so whatever changes inside a step (a profile's kink, a timer's ramp) is seen
+//! before the step is accepted. The choice depends on the numbers only: the same inputs give the
+//! same steps and the same bytes. [`Method::Rk4`] takes RK4 at every step (the reference).
 //!
 //! Integration can fail: a state that becomes non-finite (a gain far too large, a bus that stops
 //! solving) stops the run at the step where it happened, and [`integrate`] returns a
@@ -27,6 +44,13 @@ pub trait Dynamics {
         self.derivatives(t, x, dx);
     }
     fn after_step(&mut self, _t: f64, _x: &mut [f64]) {}
+    /// A fingerprint of the model's discrete state (a trigger armed or fired, a support stage, a
+    /// load switched on): whatever [`Dynamics::after_step`] switches besides `x`. When it changes
+    /// across a step the derivatives before it no longer describe the model after it, and the
+    /// integrator starts its history again. A model without discrete state keeps the default.
+    fn discrete_state(&self) -> u64 {
+        0
+    }
     /// What state `i` is, in words, for a message ("rotor speed ν").
     fn state_name(&self, i: usize) -> String {
         format!("state {i}")
@@ -121,10 +145,124 @@ fn axpy(out: &mut [f64], x: &[f64], a: f64, k: &[f64]) {
     }
 }
 
+/// Bound of the Adams step's estimated local error, relative to max(1, |x|) of each state (the
+/// states are per-unit quantities, heads, angles and energies of order one): a step whose
+/// estimate is larger is taken by RK4.
+pub const AB_TOLERANCE: f64 = 1e-12;
+
+/// How a run's steps are taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// RK4, with Adams steps where their error estimate allows (the default).
+    #[default]
+    Adaptive,
+    /// RK4 at every step (the reference: model-spec §11's classical scheme).
+    Rk4,
+}
+
+/// Adams–Bashforth 4 weights of f_n, f_{n−1}, f_{n−2}, f_{n−3}.
+const AB4: [f64; 4] = [55.0 / 24.0, -59.0 / 24.0, 37.0 / 24.0, -9.0 / 24.0];
+/// Adams–Moulton 4 weights of f_{n+1}, f_n, f_{n−1}, f_{n−2}.
+const AM4: [f64; 4] = [9.0 / 24.0, 19.0 / 24.0, -5.0 / 24.0, 1.0 / 24.0];
+/// Milne's device: the predictor's local error is 251/270 of corrector − predictor.
+const MILNE: f64 = 251.0 / 270.0;
+
+/// The last four derivatives on the grid, newest first, and how many of them are usable.
+struct History {
+    f: [Vec<f64>; 4],
+    /// Index of f_n in `f`.
+    head: usize,
+    /// How many consecutive derivatives on steps of length `h` are held (0..=4).
+    valid: usize,
+    h: f64,
+}
+
+impl History {
+    fn new(dim: usize) -> Self {
+        Self { f: std::array::from_fn(|_| vec![0.0; dim]), head: 0, valid: 0, h: 0.0 }
+    }
+
+    /// Takes f_n, reached by a step of length `h_prev` (0: the history starts again here).
+    fn push(&mut self, k1: &[f64], h_prev: f64) {
+        self.head = (self.head + 3) % 4;
+        self.f[self.head].copy_from_slice(k1);
+        if !(h_prev > 0.0) || self.valid == 0 {
+            self.valid = 1;
+        } else if self.valid == 1 || (h_prev - self.h).abs() > 1e-9 * self.h {
+            self.h = h_prev;
+            self.valid = 2;
+        } else {
+            self.valid = (self.valid + 1).min(4);
+        }
+    }
+
+    /// f_{n−j}.
+    fn at(&self, j: usize) -> &[f64] {
+        &self.f[(self.head + j) % 4]
+    }
+}
+
+/// The Adams step's history and scratch.
+struct Adams {
+    history: History,
+    predicted: Vec<f64>,
+    k: Vec<f64>,
+    row: Vec<f64>,
+}
+
+impl Adams {
+    fn new(dim: usize, row_len: usize) -> Self {
+        Self { history: History::new(dim), predicted: vec![0.0; dim], k: vec![0.0; dim], row: vec![0.0; row_len] }
+    }
+
+    /// Predicts the step of length `h` from `x` to `t_next`, evaluates the model there (with
+    /// the recorder when `row` is not empty) and, when Milne's estimate is within
+    /// [`AB_TOLERANCE`] for every state, takes it: `x` becomes the prediction, `k1` and `row` its
+    /// evaluation, and the result is true. Otherwise nothing is changed.
+    fn try_step<D: Dynamics + ?Sized>(
+        &mut self,
+        sys: &D,
+        t_next: f64,
+        h: f64,
+        x: &mut [f64],
+        k1: &mut [f64],
+        row: &mut [f64],
+    ) -> bool {
+        let hist = &self.history;
+        if hist.valid < 4 || (h - hist.h).abs() > 1e-9 * hist.h {
+            return false;
+        }
+        let (f0, f1, f2, f3) = (hist.at(0), hist.at(1), hist.at(2), hist.at(3));
+        for (((((p, &xi), a), b), c), d) in self.predicted.iter_mut().zip(x.iter()).zip(f0).zip(f1).zip(f2).zip(f3) {
+            *p = xi + h * (AB4[0] * a + AB4[1] * b + AB4[2] * c + AB4[3] * d);
+        }
+        if row.is_empty() {
+            sys.derivatives(t_next, &self.predicted, &mut self.k);
+        } else {
+            sys.derivatives_recorded(t_next, &self.predicted, &mut self.k, &mut self.row);
+        }
+        let accepted = self.predicted.iter().zip(x.iter()).zip(&self.k).zip(f0).zip(f1).zip(f2).all(
+            |(((((&p, &xi), &k), a), b), c)| {
+                let corrected = xi + h * (AM4[0] * k + AM4[1] * a + AM4[2] * b + AM4[3] * c);
+                // A non-finite value fails the comparison: RK4 then takes the step.
+                MILNE * (corrected - p).abs() <= AB_TOLERANCE * p.abs().max(1.0)
+            },
+        );
+        if accepted {
+            x.copy_from_slice(&self.predicted);
+            k1.copy_from_slice(&self.k);
+            row.copy_from_slice(&self.row);
+        }
+        accepted
+    }
+}
+
 /// The time grid of a run: `start = t_0 < t_1 < … < t_n = end`, with every breakpoint on it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepGrid {
     times: Vec<f64>,
+    /// Indices of the grid points that are breakpoints (the end excluded), ascending.
+    breaks: Vec<usize>,
 }
 
 impl StepGrid {
@@ -145,15 +283,18 @@ impl StepGrid {
         let mut times = Vec::with_capacity((span / step).ceil() as usize + cuts.len() + 1);
         times.push(start);
         let mut a = start;
+        let mut breaks = Vec::with_capacity(cuts.len());
         for &b in &cuts {
             let n = ((b - a) / step - 1e-9).ceil().max(1.0) as usize;
             for i in 1..n {
                 times.push(a + (b - a) * i as f64 / n as f64);
             }
+            breaks.push(times.len());
             times.push(b);
             a = b;
         }
-        Self { times }
+        breaks.pop();
+        Self { times, breaks }
     }
 
     pub fn times(&self) -> &[f64] {
@@ -194,16 +335,47 @@ pub fn integrate_recorded<D: Dynamics + ?Sized>(
     x: &mut [f64],
     grid: &StepGrid,
     row: &mut [f64],
+    observe: impl FnMut(&D, f64, &[f64], &[f64]),
+) -> Result<(), Diverged> {
+    integrate_with(sys, x, grid, row, Method::default(), observe)
+}
+
+/// [`integrate_recorded`] with the steps taken by `method`.
+pub fn integrate_with<D: Dynamics + ?Sized>(
+    sys: &mut D,
+    x: &mut [f64],
+    grid: &StepGrid,
+    row: &mut [f64],
+    method: Method,
     mut observe: impl FnMut(&D, f64, &[f64], &[f64]),
 ) -> Result<(), Diverged> {
-    let mut rk = Rk4::new(sys.dim());
+    let dim = sys.dim();
+    let mut rk = Rk4::new(dim);
+    let mut adams = Adams::new(dim, row.len());
     let mut good = x.to_vec();
+    // Whether rk.k1 and row already hold the evaluation at (t, x): an accepted Adams step's.
+    let mut evaluated = false;
+    // Length of the step that reached x with the history still smooth (0: start it again).
+    let mut h_prev = 0.0;
+    let mut breaks = grid.breaks.iter().peekable();
     let ts = grid.times();
-    for w in ts.windows(2) {
-        rk.first_stage(sys, w[0], x, row);
+    for (n, w) in ts.windows(2).enumerate() {
+        if !evaluated {
+            rk.first_stage(sys, w[0], x, row);
+        }
         observe(sys, w[0], x, row);
         good.copy_from_slice(x);
-        rk.finish(sys, w[0], w[1] - w[0], x);
+        if breaks.next_if(|&&b| b == n).is_some() {
+            h_prev = 0.0;
+        }
+        let h = w[1] - w[0];
+        evaluated = method == Method::Adaptive && {
+            adams.history.push(&rk.k1, h_prev);
+            adams.try_step(sys, w[1], h, x, &mut rk.k1, row)
+        };
+        if !evaluated {
+            rk.finish(sys, w[0], h, x);
+        }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             x.copy_from_slice(&good);
             return Err(Diverged {
@@ -213,10 +385,22 @@ pub fn integrate_recorded<D: Dynamics + ?Sized>(
                 cause: sys.diagnose(w[0], w[1], x),
             });
         }
+        let before = sys.discrete_state();
+        rk.stage.copy_from_slice(x);
         sys.after_step(w[1], x);
+        // A clamp that moved the state or a discrete switch breaks the history's smoothness, and
+        // the evaluation at the prediction no longer describes the state observed.
+        let same =
+            sys.discrete_state() == before && rk.stage.iter().zip(x.iter()).all(|(a, b)| a.to_bits() == b.to_bits());
+        if same {
+            h_prev = h;
+        } else {
+            h_prev = 0.0;
+            evaluated = false;
+        }
     }
     let last = ts[ts.len() - 1];
-    if !row.is_empty() {
+    if !row.is_empty() && !evaluated {
         rk.first_stage(sys, last, x, row);
     }
     observe(sys, last, x, row);
@@ -235,6 +419,114 @@ mod tests {
         fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
             dx[0] = -x[0];
         }
+    }
+
+    /// A damped oscillator (ω = 10 rad/s, ζ = 0.2, the machine's swing) driven by an input
+    /// with a kink at `kink_s` that is not a breakpoint, and a discrete switch: when x₀ first
+    /// crosses `switch_at`, after_step turns on a ramp of the forcing (continuous in value, so
+    /// only its slope changes). Counts its evaluations.
+    struct Driven {
+        kink_s: f64,
+        switch_at: f64,
+        switched_s: Option<f64>,
+        evaluations: std::cell::Cell<usize>,
+    }
+    impl Driven {
+        fn new(kink_s: f64, switch_at: f64) -> Self {
+            Self { kink_s, switch_at, switched_s: None, evaluations: std::cell::Cell::new(0) }
+        }
+    }
+    impl Dynamics for Driven {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+            self.evaluations.set(self.evaluations.get() + 1);
+            let input = 0.5 * (t - self.kink_s).max(0.0) + self.switched_s.map_or(0.0, |t0| 2.0 * (t - t0));
+            dx[0] = x[1];
+            dx[1] = -100.0 * x[0] - 4.0 * x[1] + 100.0 * input;
+        }
+        fn after_step(&mut self, t: f64, x: &mut [f64]) {
+            if self.switched_s.is_none() && x[0] > self.switch_at {
+                self.switched_s = Some(t);
+            }
+        }
+        fn discrete_state(&self) -> u64 {
+            self.switched_s.map_or(0, f64::to_bits)
+        }
+    }
+
+    fn driven(method: Method, kink_s: f64, switch_at: f64) -> (Vec<[f64; 2]>, usize, Option<f64>) {
+        let mut sys = Driven::new(kink_s, switch_at);
+        let g = StepGrid::new(0.0, 20.0, 1e-3, &[]);
+        let mut x = [0.0, 0.0];
+        let mut out = Vec::new();
+        integrate_with(&mut sys, &mut x, &g, &mut [], method, |_, _, x, _| out.push([x[0], x[1]])).unwrap();
+        (out, sys.evaluations.get(), sys.switched_s)
+    }
+
+    /// The default takes one evaluation a step where the motion is smooth (here once the swing
+    /// has rung down, about 2 s after each disturbance) and agrees with RK4 at every step within
+    /// 1e-9 (of a response of order one) through a kink of its input
+    /// inside a step (1.0005 s, not on the grid) and a discrete switch of the model.
+    #[test]
+    fn adams_steps_agree_with_rk4_through_kinks_and_switches_at_half_the_cost() {
+        let (rk, rk_evals, rk_switch) = driven(Method::Rk4, 1.0005, 0.3);
+        let (ad, ad_evals, ad_switch) = driven(Method::Adaptive, 1.0005, 0.3);
+        assert_eq!(rk_evals, 4 * 20_000);
+        assert!(
+            rk_switch.is_some() && rk_switch == ad_switch,
+            "the switch at the same step: {rk_switch:?} {ad_switch:?}"
+        );
+        let worst = rk.iter().zip(&ad).map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs())).fold(0.0, f64::max);
+        assert!(worst < 1e-9, "largest difference from RK4: {worst:e}");
+        assert!(ad_evals < rk_evals / 2, "{ad_evals} evaluations against RK4's {rk_evals}");
+    }
+
+    /// Without the switch's fingerprint (a model that forgets [`Dynamics::discrete_state`]) the
+    /// step after the switch would be extrapolated from derivatives of the model before it; the
+    /// evaluation at the predicted end still sees the new forcing and refuses the step.
+    #[test]
+    fn a_switch_the_model_does_not_declare_is_still_caught_by_the_check() {
+        struct Silent(Driven);
+        impl Dynamics for Silent {
+            fn dim(&self) -> usize {
+                2
+            }
+            fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+                self.0.derivatives(t, x, dx);
+            }
+            fn after_step(&mut self, t: f64, x: &mut [f64]) {
+                self.0.after_step(t, x);
+            }
+        }
+        let run = |method| {
+            let mut sys = Silent(Driven::new(1.0005, 0.3));
+            let g = StepGrid::new(0.0, 6.0, 1e-3, &[]);
+            let mut x = [0.0, 0.0];
+            integrate_with(&mut sys, &mut x, &g, &mut [], method, |_, _, _, _| {}).unwrap();
+            x
+        };
+        let (a, b) = (run(Method::Rk4), run(Method::Adaptive));
+        assert!((a[0] - b[0]).abs() < 1e-8 && (a[1] - b[1]).abs() < 1e-8, "{a:?} vs {b:?}");
+    }
+
+    /// Adams steps are fourth order too: halving the step divides the error on a smooth motion
+    /// by about 16 (the steps taken by RK4 near the start are as well).
+    #[test]
+    fn the_default_is_fourth_order() {
+        let run = |h: f64| {
+            let mut sys = Driven::new(-1.0, f64::INFINITY);
+            let g = StepGrid::new(0.0, 2.0, h, &[]);
+            let mut x = [0.0, 0.0];
+            integrate_with(&mut sys, &mut x, &g, &mut [], Method::Adaptive, |_, _, _, _| {}).unwrap();
+            x[0]
+        };
+        let fine = run(1e-4);
+        let (e1, e2) = ((run(4e-3) - fine).abs(), (run(2e-3) - fine).abs());
+        assert!(e1 > 0.0 && e2 > 0.0);
+        let ratio = e1 / e2;
+        assert!(ratio > 8.0, "error ratio {ratio} ({e1:e}, {e2:e})");
     }
 
     #[test]

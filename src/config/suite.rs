@@ -36,7 +36,8 @@ pub struct SuiteFile {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverSection {
-    /// Fixed RK4 step, s (model-spec §11: 1 ms).
+    /// The fixed integration step, s (model-spec §11: 1 ms): RK4, or an Adams step where its
+    /// error estimate is below 1e-12.
     pub step_s: f64,
 }
 

@@ -177,6 +177,11 @@ impl Ffr {
         }
     }
 
+    /// A fingerprint of the trigger's state (armed, the time it fired), for the integrator.
+    pub fn discrete_state(&self) -> u64 {
+        self.triggered_at.map_or(0, f64::to_bits) ^ u64::from(self.armed)
+    }
+
     /// Discrete transitions after a completed step at time t with measured deviation u.
     pub fn after_step(&mut self, t: f64, u: f64) {
         if !self.enabled {

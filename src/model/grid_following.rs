@@ -378,6 +378,17 @@ impl BusUnit for GridFollowing {
         dx[ESI] = s.si;
     }
 
+    fn discrete_state(&self) -> u64 {
+        match self.stage {
+            Stage::Armed => 0,
+            Stage::Active { .. } => 1,
+            Stage::RampDown { .. } => 2,
+            Stage::Recovery { .. } => 3,
+            Stage::RampBack { .. } => 4,
+            Stage::Done => 5,
+        }
+    }
+
     fn after_step(&mut self, t: f64, x: &mut [f64], _nu_g: f64) {
         x[SOC] = self.store.clamp(x[SOC]);
         let Some(sup) = self.p.support else { return };

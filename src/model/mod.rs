@@ -121,6 +121,11 @@ pub trait BusUnit {
     }
     /// Clamps and discrete transitions after a completed step.
     fn after_step(&mut self, _t: f64, _x: &mut [f64], _nu_g: f64) {}
+    /// A fingerprint of what [`BusUnit::after_step`] switches besides the state
+    /// ([`crate::solver::Dynamics::discrete_state`]).
+    fn discrete_state(&self) -> u64 {
+        0
+    }
     /// Electrical power delivered to the grid at time t, per unit of the unit's power base (a
     /// unit with an output delay delivers what its converter produced a delay earlier).
     fn electrical_power_pu(&self, t: f64, x: &[f64], nu_g: f64) -> f64;
@@ -179,6 +184,10 @@ impl<U: BusUnit> Dynamics for InfiniteBus<U> {
     fn after_step(&mut self, t: f64, x: &mut [f64]) {
         let nu_g = self.grid.nu_g(t);
         self.unit.after_step(t, x, nu_g);
+    }
+
+    fn discrete_state(&self) -> u64 {
+        self.unit.discrete_state()
     }
 
     fn state_name(&self, i: usize) -> String {

@@ -619,6 +619,10 @@ impl super::BusUnit for VariableSpeedStation {
         self.electrical_power(x)
     }
 
+    fn discrete_state(&self) -> u64 {
+        self.units.iter().fold(0u64, |acc, m| acc.rotate_left(17) ^ m.ffr.discrete_state())
+    }
+
     fn after_step(&mut self, t: f64, x: &mut [f64], nu_g: f64) {
         VariableSpeedStation::after_step(self, t, x, nu_g);
     }

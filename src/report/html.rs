@@ -43,7 +43,7 @@ impl Provenance {
             .collect();
         let mut settings = Vec::new();
         if let Some(h) = run.step_s {
-            settings.push(("solver".to_owned(), format!("fixed-step RK4, step {} s", num(h))));
+            settings.push(("solver".to_owned(), format!("fixed step {} s: RK4, Adams steps where as good", num(h))));
         }
         let t = &run.thresholds;
         let limit = |v: Option<f64>| v.map_or_else(|| "off".to_owned(), num);

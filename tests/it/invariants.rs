@@ -101,3 +101,88 @@ fn mean_dp_is_linear_in_rocof_and_tau() {
     let half = first_window(&run_case(&half_tau, &ramp_hold(1.0, 1.0, 10.0), 1e-3).0).mean_dp_mw.unwrap();
     assert!(rel(2.0 * half, double) < 0.02, "τ_m/2: {half} vs {double}/2");
 }
+
+/// The integrator's default (Adams steps where their error estimate allows, RK4 elsewhere:
+/// src/solver.rs) against RK4 at every step, on every technology and kind of event that ships:
+/// each unit under a ramp, the islands' load step, grid-code signals with a 50-ms frequency step
+/// and FFR triggers, the RTE phase jump on a stiff grid, the station's two units and the
+/// pump. Every trace sample of power and frequency agrees within 1e-6 of the unit's rating and
+/// every score within 1e-6 relative (of values above 1e-6, a ratio of noise being noise),
+/// where RK4's own difference between 1 ms and 0.5 ms is up to 1e-3. The grid-code suite that
+/// first showed a blind step (the GFM under the Nordic FFR step, 3e-3) is among them.
+#[test]
+fn the_default_integrator_gives_rk4s_answer_on_every_bundled_technology() {
+    use inertia_metrics::Thresholds;
+    use inertia_score::config::UnitFile;
+    use inertia_score::solver::Method;
+    use inertia_score::{model, runner};
+    let cases = [
+        ("units/frades2-fixed-speed.toml", "profiles/rocof-2hz-1s.toml"),
+        ("units/frades2-fixed-speed.toml", "profiles/island-load-plus20.toml"),
+        ("units/frades2-dfim-kd8.toml", "profiles/rocof-2hz-1s.toml"),
+        ("units/frades2-dfim-kd8.toml", "profiles/island-load-minus20.toml"),
+        ("units/frades2-dfim-pump-kd8.toml", "profiles/rocof-1hz-1s.toml"),
+        ("units/frades2-hsc-kd8.toml", "profiles/rocof-2hz-1s.toml"),
+        ("units/gfm-bess-h5.toml", "grid-codes/nordic/nordic-ffr-495hz.toml"),
+        ("units/gfm-bess-h5.toml", "grid-codes/rte/rte-igfm4-s-rocof1-stiff.toml"),
+        ("units/gfl-bess-si.toml", "grid-codes/nordic/nordic-ffr-495hz.toml"),
+        ("units/gfl-bess-si.toml", "grid-codes/gb/gb-gbgf-rocof-1hz-500ms-down.toml"),
+        ("units/sc-flywheel.toml", "profiles/rocof-1hz-1s.toml"),
+        ("units/frades2-dfim-kd8.toml", "grid-codes/eirgrid/eirgrid-ds3-ffr.toml"),
+    ];
+    let mut failures = Vec::new();
+    for (u, p) in cases {
+        let unit = UnitFile::load(&bundled(u)).unwrap();
+        let (prof, _) = runner::load_profile(&bundled(p)).unwrap();
+        let run = |method| {
+            let mut m = model::build_case(&unit, &prof, 1e-3).unwrap();
+            let trace = runner::simulate_model_with(m.as_mut(), &prof, 1e-3, method).unwrap();
+            let score =
+                runner::score_profile("case", &trace, &runner::declaration(&unit, None), &prof, &Thresholds::default())
+                    .unwrap();
+            (trace, score)
+        };
+        let ((t_rk, s_rk), (t_ad, s_ad)) = (run(Method::Rk4), run(Method::Adaptive));
+        let rated = unit.rated_power_mw;
+        let dp = t_rk.power_mw().iter().zip(t_ad.power_mw()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let df = t_rk.frequency_hz().iter().zip(t_ad.frequency_hz()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        if dp > 1e-6 * rated || df > 1e-9 {
+            failures.push(format!("{u} × {p}: trace differs by {dp:e} MW, {df:e} Hz"));
+        }
+        assert_eq!(s_rk.windows.len(), s_ad.windows.len(), "{u} × {p}");
+        let metrics = [
+            "mean_dp_mw",
+            "tau_eff_s",
+            "peak_dp_mw",
+            "dp_ratio",
+            "energy_delivered_mj",
+            "oscillation_hz",
+            "damping_ratio",
+            "speed_margin_use_transient",
+            "energy_margin_use",
+            "rocof_initial_hz_per_s",
+        ];
+        for (a, b) in s_rk.windows.iter().zip(&s_ad.windows) {
+            for name in metrics {
+                match (a.metric(name).flatten(), b.metric(name).flatten()) {
+                    (Some(x), Some(y)) if x.abs() > 1e-6 && !(rel(y, x) < 1e-6) => {
+                        failures.push(format!("{u} × {p}: {name} {y} against RK4's {x}"));
+                    }
+                    (x, y) if x.is_some() != y.is_some() => {
+                        failures.push(format!("{u} × {p}: {name} {y:?} against RK4's {x:?}"));
+                    }
+                    _ => {}
+                }
+            }
+            for name in ["response_time_s"] {
+                if let (Some(x), Some(y)) = (a.metric(name).flatten(), b.metric(name).flatten()) {
+                    if (x - y).abs() > 1.5e-3 {
+                        failures.push(format!("{u} × {p}: {name} {y} against RK4's {x}"));
+                    }
+                }
+            }
+        }
+        assert_eq!(s_rk.pass, s_ad.pass, "{u} × {p}: the verdict");
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

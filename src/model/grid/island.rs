@@ -171,6 +171,10 @@ impl<U: BusUnit> Dynamics for AggregatedIsland<U> {
         }
     }
 
+    fn discrete_state(&self) -> u64 {
+        self.unit.discrete_state().rotate_left(1) ^ u64::from(self.load_on)
+    }
+
     fn state_name(&self, i: usize) -> String {
         match i.checked_sub(self.n) {
             None => self.unit.state_name(i),
@@ -378,6 +382,10 @@ impl Dynamics for NetworkIsland {
         if !self.load_on && self.p.step_due(t) {
             self.load_on = true;
         }
+    }
+
+    fn discrete_state(&self) -> u64 {
+        u64::from(self.load_on)
     }
 
     fn state_name(&self, i: usize) -> String {
