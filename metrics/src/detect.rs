@@ -298,6 +298,23 @@ fn refine_knots(t: &[f64], y: &[f64], lo: usize, hi: usize, knots: &mut [usize],
     }
 }
 
+/// A run of the 500 ms RoCoF that reached the detection threshold lasts while it stays above
+/// this fraction of it.
+pub const HOLD_FRACTION: f64 = 0.5;
+
+/// Whether a segment's fitted slope stands out of the recorder's noise: at least
+/// [`ONSET_NOISE_FACTOR`] standard deviations of the slope that a least-squares line through
+/// `samples` samples over `span_s` fits to white noise of `sigma` (σ·√(12 / (n·L²)), from the
+/// samples' spread). A 140 ms fragment at −0.15 Hz/s on 5 mHz of noise at 50 samples/s is 3.3
+/// such deviations: noise. A 50 ms test-signal step of 12 Hz/s is 60.
+fn significant(slope: f64, samples: usize, span_s: f64, sigma: f64) -> bool {
+    let n = samples as f64;
+    if !(sigma > 0.0) || samples < 3 || !(span_s > 0.0) {
+        return true;
+    }
+    slope.abs() >= ONSET_NOISE_FACTOR * sigma * (12.0 / (n * span_s * span_s)).sqrt()
+}
+
 /// A fitted segment shorter than this fraction of the short RoCoF window is not a ramp: its
 /// slope is the recorder's noise (a 40 ms "window" at −0.56 Hz/s inside a −0.1 Hz/s event).
 pub const MIN_SEGMENT_FRACTION: f64 = 0.5;
@@ -339,6 +356,39 @@ fn extreme(r: &[Option<f64>], a: usize, b: usize) -> Option<f64> {
     r[a..=b].iter().flatten().copied().max_by(|x, y| x.abs().total_cmp(&y.abs()))
 }
 
+/// Runs of one sign where the 500 ms RoCoF `r500` reaches the threshold `thr`, each held for as
+/// long as it stays above [`HOLD_FRACTION`] of it (hysteresis: a ramp at the threshold is one
+/// run, not the fragments where the noise lifts it over): (first, last sample, sign).
+fn threshold_runs(r500: &[Option<f64>], thr: f64) -> Vec<(usize, usize, f64)> {
+    let n = r500.len();
+    let mut runs: Vec<(usize, usize, f64)> = Vec::new();
+    for (i, r) in r500.iter().enumerate() {
+        let Some(r) = r.filter(|r| r.abs() >= thr) else { continue };
+        let sign = r.signum();
+        match runs.last_mut() {
+            Some((_, end, s)) if *end + 1 == i && *s == sign => *end = i,
+            _ => runs.push((i, i, sign)),
+        }
+    }
+    let held = |i: usize, sign: f64| r500[i].is_some_and(|r| r * sign >= HOLD_FRACTION * thr);
+    for run in &mut runs {
+        while run.0 > 0 && held(run.0 - 1, run.2) {
+            run.0 -= 1;
+        }
+        while run.1 + 1 < n && held(run.1 + 1, run.2) {
+            run.1 += 1;
+        }
+    }
+    runs.dedup_by(|b, a| {
+        let joined = b.2 == a.2 && b.0 <= a.1 + 1;
+        if joined {
+            a.1 = a.1.max(b.1);
+        }
+        joined
+    });
+    runs
+}
+
 /// RoCoF events of the trace's frequency, each ramp a scoring window, with what was measured.
 pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<DetectedEvent>) {
     let t = trace.time_s();
@@ -355,16 +405,9 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
     let r250 = sliding_rocof(t, f, short);
     let r500 = sliding_rocof(t, f, effective_window_s(step, ROCOF_WINDOWS_S[1]));
 
-    // Runs of one sign where the 500 ms RoCoF reaches the threshold.
-    let mut runs: Vec<(usize, usize, f64)> = Vec::new();
-    for (i, r) in r500.iter().enumerate() {
-        let Some(r) = r.filter(|r| r.abs() >= thr) else { continue };
-        let sign = r.signum();
-        match runs.last_mut() {
-            Some((_, end, s)) if *end + 1 == i && *s == sign => *end = i,
-            _ => runs.push((i, i, sign)),
-        }
-    }
+    let runs = threshold_runs(&r500, thr);
+    // A fitted slope this many standard deviations of the recorder's noise is a ramp.
+    let sigma = noise_sigma(f);
     // Rough edges: where the 250 ms RoCoF, of the run's sign, is above half its peak.
     let mut edges: Vec<(usize, usize)> = Vec::new();
     for &(a, b, sign) in &runs {
@@ -433,6 +476,9 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
                 continue;
             }
             let (a, b) = (pair[0], pair[1]);
+            if !significant(slope, b + 1 - a, t[b] - t[a], sigma) {
+                continue;
+            }
             windows.push(Window { kind: WindowKind::Ramp, start_s: t[a], end_s: t[b] });
             events.push(DetectedEvent {
                 start_s: t[a],
@@ -548,5 +594,49 @@ mod tests {
         assert_eq!(w.len(), 1, "{w:?}");
         assert!((w[0].start_s - 2.0).abs() < 1e-9 && (w[0].end_s - 4.0).abs() < 1e-9, "{w:?}");
         assert!((ev[0].rocof_500ms_hz_per_s.unwrap() + 0.5).abs() < 1e-9);
+    }
+
+    /// 50 Hz falling at `rate_hz` for 4 s from 2 s, then held, at 50 samples/s with 5 mHz of
+    /// recorder noise (the grid's frequency as a PMU gives it).
+    fn four_second_ramp(rate_hz: f64, seed: u64) -> Trace {
+        let mut g = Noise(seed);
+        let t: Vec<f64> = (0..=500).map(|i| f64::from(i) / 50.0).collect();
+        let f: Vec<f64> = t.iter().map(|&x| 50.0 - rate_hz * (x - 2.0).clamp(0.0, 4.0) + 0.005 * g.gauss()).collect();
+        let p = vec![100.0; t.len()];
+        Trace::new(t, f, p).unwrap()
+    }
+
+    /// A ramp just above the detection threshold (0.105 against 0.1 Hz/s) is one window over
+    /// the ramp, on every draw of the noise, not the fragments where the noise lifts its 500 ms
+    /// RoCoF over the threshold (on 9415ea5: four windows of 0.34–1.2 s on the first draw).
+    #[test]
+    fn a_ramp_near_the_threshold_is_one_window_not_fragments() {
+        for seed in 1..=20 {
+            let (w, _) = detect_events(&four_second_ramp(0.105, seed), &DetectOptions::new(50.0));
+            assert_eq!(w.len(), 1, "seed {seed}: {w:?}");
+            assert!(w[0].start_s < 2.3 && w[0].end_s > 5.7, "seed {seed}: {w:?}");
+        }
+    }
+
+    /// Exactly at the threshold a ramp is one window or none, never a window on noise: every
+    /// window found holds most of the 4-s ramp (on 9415ea5: three fragments of 0.36–0.72 s on
+    /// the first draw, and on a 10-minute record a 0.14 s window at −0.146 Hz/s, a slope of the
+    /// noise, that a verdict then failed).
+    #[test]
+    fn a_ramp_at_the_threshold_gives_no_window_of_noise() {
+        for seed in 1..=20 {
+            let (w, _) = detect_events(&four_second_ramp(0.1, seed), &DetectOptions::new(50.0));
+            assert!(w.len() <= 1 && w.iter().all(|w| w.end_s - w.start_s > 3.0), "seed {seed}: {w:?}");
+        }
+    }
+
+    /// The significance rule keeps a 50-ms test-signal step (12 Hz/s over three samples at
+    /// 50/s, 60 noise deviations) and refuses a 0.14 s fragment at −0.146 Hz/s (3.3).
+    #[test]
+    fn a_slope_is_significant_against_the_noise_of_its_own_samples() {
+        assert!(significant(12.0, 3, 0.04, 0.005));
+        assert!(!significant(0.146, 8, 0.14, 0.005));
+        assert!(significant(0.102, 35, 0.68, 0.005));
+        assert!(significant(0.1, 3, 0.04, 0.0), "no noise: every slope");
     }
 }
