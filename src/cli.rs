@@ -333,10 +333,11 @@ pub struct ScoreArgs {
     /// (defaults time_s, frequency_hz, power_mw, speed_rpm; speed=none for no speed).
     #[arg(long, value_name = "MAP")]
     pub columns: Option<String>,
-    /// Units of the columns: frequency=Hz|mHz|pu, power=W|kW|MW|GW|pu, speed=rpm|pu (and
-    /// voltage=V|kV, current=A|kA for --three-phase); per unit is on the unit file's nominal
-    /// frequency, rated power and rated speed (defaults: Hz, MW, rpm; COMTRADE: the channel's unit
-    /// field).
+    /// Units of the columns: frequency=Hz|mHz|pu, power=W|kW|MW|GW|pu, speed=rpm|pu,
+    /// time=s|ms|us|min (a CSV time column in numbers; time stamps are read as such), and
+    /// voltage=V|kV, current=A|kA for --three-phase; per unit is on the unit file's nominal
+    /// frequency, rated power and rated speed (defaults: a CSV's units row or `[unit]` in its
+    /// headers, else s, Hz, MW, rpm; COMTRADE: the channel's unit field).
     #[arg(long, value_name = "MAP")]
     pub units: Option<String>,
     /// CSV field separator: `,`, `;` or `tab` (default: detected from the header line).
@@ -390,7 +391,8 @@ pub struct ValidateArgs {
     /// time=NAME,frequency=NAME,power=NAME,speed=NAME.
     #[arg(long, value_name = "MAP")]
     pub columns: Option<String>,
-    /// Units of the columns, as for `score`: frequency=Hz|mHz|pu, power=W|kW|MW|GW|pu, speed=rpm|pu.
+    /// Units of the columns, as for `score`: frequency=Hz|mHz|pu, power=W|kW|MW|GW|pu, speed=rpm|pu,
+    /// time=s|ms|us|min.
     #[arg(long, value_name = "MAP")]
     pub units: Option<String>,
     /// Error thresholds: `simulation` (the reference is a simulation), `field-test` (a

@@ -25,7 +25,7 @@ pub fn fixed(v: f64, places: usize) -> String {
     if !v.is_finite() {
         return non_finite(v);
     }
-    if v.abs() >= 1e9 {
+    if v.abs() >= 1e15 {
         return scientific(v, 4);
     }
     unsign_zero(&format!("{v:.places$}"))
@@ -106,6 +106,8 @@ mod tests {
         assert_eq!(fixed(-0.006, 2), "-0.01");
         assert_eq!(fixed(f64::NEG_INFINITY, 2), "-inf");
         assert_eq!(fixed(-1.7e308, 2), "-1.700e308");
+        // Seconds since 1970 stay readable: a window of a recording on the Unix clock.
+        assert_eq!(fixed(1_767_880_020.04, 1), "1767880020.0");
     }
 
     #[test]

@@ -5,8 +5,14 @@
 //! The separator is `,`, `;` or a tab, detected from the header line unless given; with
 //! `--decimal-comma` numbers are read as `49,98` (the separator must then be `;` or a tab).
 //! Lines starting with `#` are comments (simulator exports often carry a preamble). A UTF-8
-//! byte-order mark is ignored. Time is in seconds.
+//! byte-order mark is ignored.
+//!
+//! The time column holds numbers (seconds, or the unit of `--units time=`) or time stamps
+//! ([`timestamp`]: `2025-04-28T12:32:57.120Z`, a time of day, …), which become seconds from the
+//! first row. A row of units under the header (`s,Hz,MW`) and a unit in a header (`P [kW]`,
+//! `f (mHz)`, PowerFactory's `… in MW`) set the units that `--units` does not.
 
+use super::timestamp::{self, Kind, Stamp};
 use super::{Bases, Columns, ImportOptions, Locator, Quantity, Unit};
 use crate::error::{Error, Result};
 use inertia_metrics::channels as ch;
@@ -37,6 +43,184 @@ fn number(cell: &str, decimal_comma: bool) -> Option<f64> {
     } else {
         cell.parse().ok()
     }
+}
+
+/// A time cell: seconds (in the column's unit), or a time stamp in nanoseconds.
+enum Time {
+    Seconds(f64),
+    Stamp(i128),
+}
+
+/// Reads a time cell. The first row decides whether the column holds numbers or time stamps
+/// ([`timestamp`]), and of which kind; every later row must hold the same. `first` is the first
+/// stamp and its line, once there is one; `prev` the previous row's stamp (days of a time of day
+/// that passed midnight included).
+fn time_cell(
+    cell: &str,
+    decimal_comma: bool,
+    first: &mut Option<(usize, Stamp)>,
+    prev: Option<i128>,
+    lines_before: usize,
+    line: usize,
+) -> std::result::Result<Time, String> {
+    let first_row = lines_before == 0;
+    if first.is_none() {
+        if let Some(v) = number(cell, decimal_comma) {
+            return Ok(Time::Seconds(v));
+        }
+    }
+    let stamp = timestamp::parse(cell);
+    match (stamp, *first) {
+        (Some(s), None) if first_row => {
+            *first = Some((line, s));
+            Ok(Time::Stamp(s.ns))
+        }
+        (Some(s), Some((_, f))) if s.kind == f.kind => {
+            // A time of day passes midnight: a step back of more than 12 h is the next day.
+            let mut ns = s.ns;
+            if let (Kind::TimeOfDay, Some(p)) = (s.kind, prev) {
+                ns += (p - ns + timestamp::DAY_NS / 2).div_euclid(timestamp::DAY_NS).max(0) * timestamp::DAY_NS;
+            }
+            Ok(Time::Stamp(ns))
+        }
+        (_, Some((l, f))) => {
+            Err(format!("`{cell}` is not a time stamp like line {l}'s (`{}`)", timestamp::describe(&f)))
+        }
+        (_, None) if lines_before == 0 => Err(format!(
+            "`{cell}` is neither a number (seconds, or --units time=ms|us|min) nor a time stamp ({})",
+            timestamp::FORMS
+        )),
+        (_, None) => Err(format!("`{cell}` is not a number (the rows before give the time in seconds)")),
+    }
+}
+
+/// The unit a header names: `P [kW]`, `f (Hz)`, `Total Active Power in MW`.
+fn header_unit(name: &str) -> Option<&str> {
+    let name = name.trim();
+    for (open, close) in [('[', ']'), ('(', ')')] {
+        if let Some(inner) = name.strip_suffix(close).and_then(|n| n.rsplit_once(open)).map(|(_, u)| u) {
+            return Some(inner.trim());
+        }
+    }
+    name.rsplit_once(" in ").map(|(_, u)| u.trim())
+}
+
+/// A units row under the header (`s,Hz,MW`, `[s],[Hz],[MW]`, or `,mHz,kW` over time stamps):
+/// the first row after the header when none of its mapped cells is a number or a time stamp and
+/// one of them names a unit of its quantity. Each mapped cell must then be a unit of its
+/// quantity or empty (the default); `None` when the row is data.
+fn read_units_row(
+    path: &Path,
+    line: usize,
+    rec: &::csv::StringRecord,
+    mapped: &[Option<usize>; 5],
+    headers: &[String],
+) -> Result<Option<[Option<Unit>; 5]>> {
+    let cell = |c: usize| {
+        let v = rec.get(c).unwrap_or("").trim();
+        v.strip_prefix('[').and_then(|v| v.strip_suffix(']')).unwrap_or(v).trim()
+    };
+    let data = mapped.iter().flatten().any(|&c| cell(c).parse::<f64>().is_ok() || timestamp::parse(cell(c)).is_some());
+    let a_unit = mapped.iter().zip(QUANTITIES).any(|(c, q)| c.is_some_and(|c| Unit::parse(q, cell(c)).is_some()));
+    if data || !a_unit {
+        return Ok(None);
+    }
+    let mut units = [None; 5];
+    for (k, c) in mapped.iter().enumerate() {
+        let Some(c) = *c else { continue };
+        let text = cell(c);
+        if text.is_empty() {
+            continue;
+        }
+        let q = QUANTITIES[k];
+        units[k] = Some(Unit::parse(q, text).ok_or_else(|| {
+            parse_error(
+                path,
+                format!(
+                    "line {line} is a units row: `{text}` (column `{}`) is not a {} unit this tool knows ({}); \
+                     say which with --units {}=UNIT",
+                    headers[c],
+                    q.name(),
+                    q.accepted(),
+                    q.name()
+                ),
+            )
+        })?);
+    }
+    Ok(Some(units))
+}
+
+/// What the mapped columns measure: time, frequency, power, speed, mechanical power.
+const QUANTITIES: [Quantity; 5] =
+    [Quantity::Time, Quantity::Frequency, Quantity::Power, Quantity::Speed, Quantity::Power];
+
+/// Each mapped column's unit: --units, else the units row, else the header's `[unit]`, else the
+/// default (s, Hz, MW, rpm). A check lists those read from the file.
+fn column_units(
+    opts: &ImportOptions,
+    mapped: &[Option<usize>; 5],
+    headers: &[String],
+    units_row: Option<&(usize, [Option<Unit>; 5])>,
+    checks: &mut Vec<QualityCheck>,
+) -> [Unit; 5] {
+    let given = [opts.units.time, opts.units.frequency, opts.units.power, opts.units.speed, opts.units.power];
+    let mut unit_of = [Unit::S, Unit::Hz, Unit::MW, Unit::Rpm, Unit::MW];
+    let mut from_file = Vec::new();
+    for k in 0..5 {
+        let Some(c) = mapped[k] else { continue };
+        let row = units_row.and_then(|(line, u)| u[k].map(|u| (u, format!("the units row, line {line}"))));
+        let header =
+            header_unit(&headers[c]).and_then(|u| Unit::parse(QUANTITIES[k], u)).map(|u| (u, "its header".into()));
+        match (given[k], row.or(header)) {
+            (Some(u), _) => unit_of[k] = u,
+            (None, Some((u, whence))) => {
+                from_file.push(format!("`{}` in {} ({whence})", headers[c], u.name()));
+                unit_of[k] = u;
+            }
+            (None, None) => {}
+        }
+    }
+    if !from_file.is_empty() {
+        checks.push(QualityCheck {
+            check: "units".into(),
+            status: QualityStatus::Pass,
+            detail: format!("units read from the file: {}", from_file.join(", ")),
+        });
+    }
+    unit_of
+}
+
+/// Seconds from the first row of a time column in stamps, and the check that names its span.
+fn stamp_seconds(
+    path: &Path,
+    opts: &ImportOptions,
+    (first_line, first): (usize, Stamp),
+    stamps: &[i128],
+    checks: &mut Vec<QualityCheck>,
+) -> Result<Vec<f64>> {
+    if opts.units.time.is_some() {
+        return Err(Error::Usage(format!(
+            "--units time=: `{}` gives its time as time stamps (line {first_line}: `{}`), not in numbers",
+            path.display(),
+            timestamp::describe(&first)
+        )));
+    }
+    let last = Stamp { ns: stamps[stamps.len() - 1], ..first };
+    checks.push(QualityCheck {
+        check: "time stamps".into(),
+        status: QualityStatus::Pass,
+        detail: format!(
+            "the time column holds time stamps, {} (line {first_line}) to {}: t = 0 s at the first row; {}",
+            timestamp::describe(&first),
+            timestamp::describe(&last),
+            match (first.kind, first.zoned) {
+                (Kind::TimeOfDay, _) => "times of day, a step back of more than 12 h read as the next day",
+                (Kind::DateTime, true) => "offsets from UTC applied",
+                (Kind::DateTime, false) => "no offset from UTC given: read as written",
+            }
+        ),
+    });
+    Ok(stamps.iter().map(|&ns| (ns - first.ns) as f64 / 1e9).collect())
 }
 
 /// The header and where the mapped columns are in it.
@@ -88,6 +272,66 @@ fn layout(path: &Path, reader: &mut ::csv::Reader<&[u8]>, opts: &ImportOptions) 
     Ok(Layout { headers, i_time, i_freq, i_power, i_speed, i_mech })
 }
 
+/// The rows of a CSV trace as they are read.
+struct Rows {
+    /// Every column's numbers (NaN where an extra column holds text; the time column's stay
+    /// empty when it holds stamps).
+    values: Vec<Vec<f64>>,
+    /// Extra columns that hold something other than numbers: (first line, cell).
+    not_numeric: Vec<Option<(usize, String)>>,
+    /// The file line of each row.
+    lines: Vec<usize>,
+    /// The time column in time stamps: the first one and its line, and every one in nanoseconds.
+    first_stamp: Option<(usize, Stamp)>,
+    stamps: Vec<i128>,
+    /// A units row under the header: (line, unit of each mapped column there).
+    units_row: Option<(usize, [Option<Unit>; 5])>,
+}
+
+impl Rows {
+    /// Takes a data row; on a cell that cannot be read: (its column, the reason).
+    fn take(
+        &mut self,
+        line: usize,
+        rec: &::csv::StringRecord,
+        mapped: &[Option<usize>; 5],
+        decimal_comma: bool,
+    ) -> std::result::Result<(), (usize, String)> {
+        for (c, cell) in rec.iter().enumerate() {
+            if Some(c) == mapped[0] {
+                let prev = self.stamps.last().copied();
+                match time_cell(cell, decimal_comma, &mut self.first_stamp, prev, self.lines.len(), line) {
+                    Ok(Time::Seconds(v)) => self.values[c].push(v),
+                    Ok(Time::Stamp(ns)) => self.stamps.push(ns),
+                    Err(reason) => return Err((c, reason)),
+                }
+                continue;
+            }
+            match number(cell, decimal_comma) {
+                Some(v) => self.values[c].push(v),
+                None if mapped.contains(&Some(c)) => {
+                    let hint = if cell.is_empty() {
+                        " (an empty cell: every mapped column needs a value on every row)"
+                    } else if !decimal_comma && cell.contains(',') {
+                        " (for a decimal comma use --decimal-comma)"
+                    } else {
+                        ""
+                    };
+                    return Err((c, format!("`{cell}` is not a number{hint}")));
+                }
+                None => {
+                    self.values[c].push(f64::NAN);
+                    if self.not_numeric[c].is_none() {
+                        self.not_numeric[c] = Some((line, cell.to_owned()));
+                    }
+                }
+            }
+        }
+        self.lines.push(line);
+        Ok(())
+    }
+}
+
 /// Reads the columns of a CSV trace (units converted, not yet checked).
 pub fn read(path: &Path, opts: &ImportOptions, bases: &Bases) -> Result<(Columns, String, Vec<QualityCheck>)> {
     let limit = crate::config::Limits::current().max_memory_bytes;
@@ -122,10 +366,14 @@ pub fn read_bytes(
     let mapped = [Some(i_time), Some(i_freq), Some(i_power), i_speed, i_mech];
 
     let n_cols = headers.len();
-    let mut values: Vec<Vec<f64>> = vec![Vec::new(); n_cols];
-    // Extra columns that hold something other than numbers: (first line, cell).
-    let mut not_numeric: Vec<Option<(usize, String)>> = vec![None; n_cols];
-    let mut lines = Vec::new();
+    let mut rows = Rows {
+        values: vec![Vec::new(); n_cols],
+        not_numeric: vec![None; n_cols],
+        lines: Vec::new(),
+        first_stamp: None,
+        stamps: Vec::new(),
+        units_row: None,
+    };
     for rec in reader.records() {
         let rec = rec.map_err(|e| {
             let line = e.position().map_or(0, ::csv::Position::line);
@@ -141,33 +389,27 @@ pub fn read_bytes(
                 format!("line {line}: {} fields, the header has {n_cols} (separator `{}`)", rec.len(), sep as char),
             ));
         }
-        for (c, cell) in rec.iter().enumerate() {
-            match number(cell, opts.decimal_comma) {
-                Some(v) => values[c].push(v),
-                None if mapped.contains(&Some(c)) => {
-                    let hint = if !opts.decimal_comma && cell.contains(',') {
-                        " (for a decimal comma use --decimal-comma)"
-                    } else {
-                        ""
-                    };
-                    return Err(parse_error(
-                        path,
-                        format!("line {line}, column `{}`: `{cell}` is not a number{hint}", headers[c]),
-                    ));
-                }
-                None => {
-                    values[c].push(f64::NAN);
-                    if not_numeric[c].is_none() {
-                        not_numeric[c] = Some((line, cell.to_owned()));
-                    }
-                }
+        if rows.lines.is_empty() && rows.units_row.is_none() {
+            if let Some(units) = read_units_row(path, line, &rec, &mapped, &headers)? {
+                rows.units_row = Some((line, units));
+                continue;
             }
         }
-        lines.push(line);
+        rows.take(line, &rec, &mapped, opts.decimal_comma)
+            .map_err(|(c, reason)| parse_error(path, format!("line {line}, column `{}`: {reason}", headers[c])))?;
     }
-    let unit_of = |q: Quantity, given: Option<Unit>, default: Unit| given.unwrap_or(default).factor(q, bases);
-    let scale = |v: &[f64], k: f64| -> Vec<f64> { v.iter().map(|x| x * k).collect() };
+    let Rows { values, not_numeric, lines, first_stamp, stamps, units_row } = rows;
     let mut checks = Vec::new();
+    let unit_of = column_units(opts, &mapped, &headers, units_row.as_ref(), &mut checks);
+    let time_s = match first_stamp {
+        None => {
+            let k = unit_of[0].factor(Quantity::Time, bases);
+            values[i_time].iter().map(|v| v * k).collect()
+        }
+        Some(first) => stamp_seconds(path, opts, first, &stamps, &mut checks)?,
+    };
+    let scale = |v: &[f64], k: f64| -> Vec<f64> { v.iter().map(|x| x * k).collect() };
+    let factor = |k: usize, q: Quantity| unit_of[k].factor(q, bases);
     let mut extra = Vec::new();
     for (c, name) in headers.iter().enumerate() {
         if mapped.contains(&Some(c)) && Some(c) != i_mech {
@@ -182,14 +424,14 @@ pub fn read_bytes(
             continue;
         }
         let out_name = if Some(c) == i_mech { ch::MECH_POWER_MW.to_owned() } else { name.clone() };
-        let k = if Some(c) == i_mech { unit_of(Quantity::Power, opts.units.power, Unit::MW) } else { 1.0 };
+        let k = if Some(c) == i_mech { factor(4, Quantity::Power) } else { 1.0 };
         extra.push((out_name, scale(&values[c], k)));
     }
     let columns = Columns {
-        time_s: std::mem::take(&mut values[i_time]),
-        frequency_hz: scale(&values[i_freq], unit_of(Quantity::Frequency, opts.units.frequency, Unit::Hz)),
-        power_mw: scale(&values[i_power], unit_of(Quantity::Power, opts.units.power, Unit::MW)),
-        speed_rpm: i_speed.map(|i| scale(&values[i], unit_of(Quantity::Speed, opts.units.speed, Unit::Rpm))),
+        time_s,
+        frequency_hz: scale(&values[i_freq], factor(1, Quantity::Frequency)),
+        power_mw: scale(&values[i_power], factor(2, Quantity::Power)),
+        speed_rpm: i_speed.map(|i| scale(&values[i], factor(3, Quantity::Speed))),
         extra,
         names: [
             headers[i_freq].clone(),
@@ -255,5 +497,104 @@ mod tests {
                 .unwrap();
         assert!(c.speed_rpm.is_none());
         assert_eq!(c.extra, [("mech_power_mw".to_owned(), vec![2.0, 3.0])]);
+    }
+
+    fn opts(columns: &str, units: &str) -> ImportOptions {
+        ImportOptions {
+            columns: ColumnMap::parse(columns).unwrap(),
+            units: crate::import::Units::parse(units).unwrap(),
+            ..ImportOptions::default()
+        }
+    }
+
+    /// A PMU's export: ISO 8601 stamps with an offset, a step of 20 ms, across a day's end in
+    /// UTC; the trace's clock starts at 0 s at the first row, and the check names the span.
+    #[test]
+    fn time_stamps_become_seconds_from_the_first_row() {
+        let text = "Time,f,P\n2025-12-31T23:59:59.98Z,50,100\n2026-01-01T01:00:00.000+01:00,49.99,101\n\
+                    2026-01-01 00:00:00.02Z,49.98,102\n";
+        let (c, _, checks) = read_str(text, &opts("time=Time,frequency=f,power=P", "")).unwrap();
+        assert_eq!(c.time_s, [0.0, 0.02, 0.04]);
+        let check = checks.iter().find(|k| k.check == "time stamps").expect("a time-stamp check");
+        assert!(check.detail.contains("2025-12-31T23:59:59.980000000Z (line 2)"), "{check:?}");
+        assert!(check.detail.contains("offsets from UTC applied"), "{check:?}");
+        // A decimal comma in the stamps and in the numbers, semicolons between.
+        let mut o = opts("time=Zeit,frequency=f,power=P", "");
+        o.decimal_comma = true;
+        let (c, _, _) =
+            read_str("Zeit;f;P\n28.04.2025 12:32:57,100;50,01;1\n28.04.2025 12:32:57,600;50;1\n", &o).unwrap();
+        assert_eq!(c.time_s, [0.0, 0.5]);
+    }
+
+    /// Times of day alone continue past midnight; a recording of 0.1 s steps from 23:59:59.9.
+    #[test]
+    fn times_of_day_pass_midnight() {
+        let text = "t,f,P\n23:59:59.9,50,1\n00:00:00.0,50,1\n00:00:00.1,50,1\n";
+        let (c, _, checks) = read_str(text, &opts("time=t,frequency=f,power=P", "")).unwrap();
+        assert!(c.time_s.iter().zip([0.0, 0.1, 0.2]).all(|(a, b)| (a - b).abs() < 1e-12), "{:?}", c.time_s);
+        assert!(checks.iter().any(|k| k.detail.contains("times of day")), "{checks:?}");
+    }
+
+    /// A column holds numbers or stamps, not both, and not a stamp form the tool cannot read;
+    /// --units time= does not apply to stamps.
+    #[test]
+    fn a_time_column_is_all_numbers_or_all_stamps() {
+        let o = opts("time=t,frequency=f,power=P", "");
+        let e = read_str("t,f,P\n0,50,1\n12:00:00.1,50,1\n", &o).unwrap_err().to_string();
+        assert!(e.contains("line 3, column `t`: `12:00:00.1` is not a number (the rows before"), "{e}");
+        let e = read_str("t,f,P\n2025-01-01 12:00:00,50,1\n12:00:01,50,1\n", &o).unwrap_err().to_string();
+        assert!(e.contains("line 3, column `t`: `12:00:01` is not a time stamp like line 2's"), "{e}");
+        let e = read_str("t,f,P\n28/04/2025 12:00:00,50,1\n", &o).unwrap_err().to_string();
+        assert!(e.contains("line 2, column `t`: `28/04/2025 12:00:00` is neither a number"), "{e}");
+        let e = read_str("t,f,P\n2025-01-01 12:00:00,50,1\n", &opts("time=t,frequency=f,power=P", "time=ms"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--units time=") && e.contains("time stamps (line 2"), "{e}");
+    }
+
+    /// Units come from --units, else a units row under the header, else a `[unit]` or `in unit`
+    /// in the header, else the defaults (s, Hz, MW, rpm); the check says which came from the
+    /// file.
+    #[test]
+    fn units_from_a_units_row_or_the_headers() {
+        let (c, _, checks) = read_str(
+            "time,f,P,status\nms,mHz,kW,\n0,50000,1000,ok\n20,49990,2000,ok\n",
+            &opts("time=time,frequency=f,power=P", ""),
+        )
+        .unwrap();
+        assert_eq!(c.time_s, [0.0, 0.02]);
+        assert_eq!(c.frequency_hz, [50.0, 49.99]);
+        assert_eq!(c.power_mw, [1.0, 2.0]);
+        assert_eq!(c.locator.describe(0), "line 3");
+        // The units row does not make the text column look numeric or not: `status` still is text.
+        assert!(checks.iter().any(|k| k.detail.contains("`status` is not numeric (`ok` on line 3)")), "{checks:?}");
+        let units = checks.iter().find(|k| k.check == "units").expect("a units check");
+        assert!(units.detail.contains("`P` in kW (the units row, line 2)"), "{units:?}");
+        // Bracketed units in the headers; --units wins over them.
+        let text = "Time [s],Frequency (mHz),Total Active Power in kW\n0,50000,1000\n1,49990,2000\n";
+        let o = opts("time=Time [s],frequency=Frequency (mHz),power=Total Active Power in kW", "");
+        let (c, _, _) = read_str(text, &o).unwrap();
+        assert_eq!((c.frequency_hz[1], c.power_mw[1]), (49.99, 2.0));
+        let o = opts("time=Time [s],frequency=Frequency (mHz),power=Total Active Power in kW", "power=W");
+        let (c, _, _) = read_str(text, &o).unwrap();
+        assert!((c.power_mw[1] - 0.002).abs() < 1e-15);
+        // A units row with a unit the tool does not know names it and the key to give.
+        let e = read_str("t,f,P\ns,Hz,MVA\n0,50,1\n", &opts("time=t,frequency=f,power=P", "")).unwrap_err().to_string();
+        assert!(
+            e.contains("line 2 is a units row: `MVA` (column `P`) is not a power unit")
+                && e.contains("--units power=UNIT"),
+            "{e}"
+        );
+        // Numeric time with --units time=.
+        let (c, _, _) = read_str("t,f,P\n0,50,1\n1.5,50,1\n", &opts("time=t,frequency=f,power=P", "time=min")).unwrap();
+        assert_eq!(c.time_s, [0.0, 90.0]);
+    }
+
+    #[test]
+    fn an_empty_cell_is_named_as_one() {
+        let e = read_str("time_s,frequency_hz,power_mw\n0,50,1\n0.1,50,\n", &ImportOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 3, column `power_mw`: `` is not a number (an empty cell"), "{e}");
     }
 }

@@ -17,6 +17,7 @@ pub mod phasor;
 pub mod quality;
 pub mod recorded;
 pub mod resample;
+pub mod timestamp;
 
 pub use recorded::load_profile;
 
@@ -106,6 +107,8 @@ pub struct Units {
     pub voltage: Option<Unit>,
     /// Three-phase input: the current channels' unit.
     pub current: Option<Unit>,
+    /// A CSV time column in numbers (default s; a COMTRADE time base is its `.cfg`'s).
+    pub time: Option<Unit>,
 }
 
 /// A physical unit the importer converts from.
@@ -124,6 +127,10 @@ pub enum Unit {
     KA,
     /// Per unit on the unit file's base of the quantity.
     Pu,
+    S,
+    Ms,
+    Us,
+    Min,
 }
 
 /// What a column measures, for unit conversion.
@@ -136,6 +143,8 @@ pub enum Quantity {
     Voltage,
     /// Three-phase input: a current waveform.
     Current,
+    /// A CSV time column in numbers.
+    Time,
 }
 
 impl Quantity {
@@ -146,6 +155,7 @@ impl Quantity {
             Self::Speed => "speed",
             Self::Voltage => "voltage",
             Self::Current => "current",
+            Self::Time => "time",
         }
     }
 
@@ -157,6 +167,7 @@ impl Quantity {
             Self::Speed => "rpm or pu",
             Self::Voltage => "V or kV",
             Self::Current => "A or kA",
+            Self::Time => "s, ms, us or min",
         }
     }
 }
@@ -183,6 +194,10 @@ impl Unit {
             "kv" | "kilovolt" | "kilovolts" => Self::KV,
             "a" | "amp" | "amps" | "ampere" | "amperes" => Self::A,
             "ka" | "kiloampere" | "kiloamperes" => Self::KA,
+            "s" | "sec" | "second" | "seconds" => Self::S,
+            "ms" | "msec" => Self::Ms,
+            "us" | "µs" | "μs" | "usec" => Self::Us,
+            "min" | "minute" | "minutes" => Self::Min,
             _ => return None,
         };
         let ok = match q {
@@ -191,30 +206,55 @@ impl Unit {
             Quantity::Speed => matches!(u, Self::Rpm | Self::Pu),
             Quantity::Voltage => matches!(u, Self::V | Self::KV),
             Quantity::Current => matches!(u, Self::A | Self::KA),
+            Quantity::Time => matches!(u, Self::S | Self::Ms | Self::Us | Self::Min),
         };
         ok.then_some(u)
     }
 
-    /// Factor to the trace's unit (Hz, MW, rpm; kV and kA for waveforms, so that kV·kA is MW).
+    /// The unit as written (`kW`, `mHz`, `ms`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Hz => "Hz",
+            Self::MilliHz => "mHz",
+            Self::W => "W",
+            Self::KW => "kW",
+            Self::MW => "MW",
+            Self::GW => "GW",
+            Self::Rpm => "rpm",
+            Self::V => "V",
+            Self::KV => "kV",
+            Self::A => "A",
+            Self::KA => "kA",
+            Self::Pu => "pu",
+            Self::S => "s",
+            Self::Ms => "ms",
+            Self::Us => "us",
+            Self::Min => "min",
+        }
+    }
+
+    /// Factor to the trace's unit (s, Hz, MW, rpm; kV and kA for waveforms, so that kV·kA is MW).
     pub fn factor(self, q: Quantity, bases: &Bases) -> f64 {
         match self {
-            Self::Hz | Self::MW | Self::Rpm | Self::KV | Self::KA => 1.0,
-            Self::MilliHz | Self::KW | Self::V | Self::A => 1e-3,
-            Self::W => 1e-6,
+            Self::Hz | Self::MW | Self::Rpm | Self::KV | Self::KA | Self::S => 1.0,
+            Self::MilliHz | Self::KW | Self::V | Self::A | Self::Ms => 1e-3,
+            Self::W | Self::Us => 1e-6,
+            Self::Min => 60.0,
             Self::GW => 1e3,
             Self::Pu => match q {
                 Quantity::Frequency => bases.nominal_frequency_hz,
                 Quantity::Power => bases.rated_power_mw,
                 Quantity::Speed => bases.rated_speed_rpm,
-                // `parse` gives no per-unit voltage or current: the unit file has no base for them.
-                Quantity::Voltage | Quantity::Current => f64::NAN,
+                // `parse` gives no per-unit voltage, current or time: the unit file has no base for them.
+                Quantity::Voltage | Quantity::Current | Quantity::Time => f64::NAN,
             },
         }
     }
 }
 
 impl Units {
-    /// Parses `frequency=pu,power=kW,speed=pu` (and `voltage=kV,current=A` for three-phase input).
+    /// Parses `frequency=pu,power=kW,speed=pu,time=ms` (and `voltage=kV,current=A` for
+    /// three-phase input).
     pub fn parse(spec: &str) -> Result<Self> {
         let mut u = Self::default();
         for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
@@ -227,9 +267,10 @@ impl Units {
                 "speed" => (Quantity::Speed, &mut u.speed),
                 "voltage" => (Quantity::Voltage, &mut u.voltage),
                 "current" => (Quantity::Current, &mut u.current),
+                "time" => (Quantity::Time, &mut u.time),
                 other => {
                     return Err(Error::Usage(format!(
-                        "--units: unknown key `{other}` (keys: frequency, power, speed, voltage, current)"
+                        "--units: unknown key `{other}` (keys: frequency, power, speed, time, voltage, current)"
                     )))
                 }
             };
@@ -398,6 +439,13 @@ pub fn import_csv_bytes(path: &Path, bytes: &[u8], opts: &ImportOptions, bases: 
 /// Reads a trace file of either format and runs the fatal data checks.
 pub fn import(path: &Path, opts: &ImportOptions, bases: &Bases) -> Result<Imported> {
     let mut undefined = Vec::new();
+    if Format::of(path) == Format::Comtrade && opts.units.time.is_some() {
+        return Err(Error::Usage(format!(
+            "--units time=: `{}` is COMTRADE, whose time base is its .cfg's (sample rates, time stamps and \
+             timemult); time units apply to a CSV time column",
+            path.display()
+        )));
+    }
     let (columns, format, mut checks) = match (Format::of(path), &opts.three_phase) {
         (Format::Csv, None) => csv::read(path, opts, bases)?,
         (Format::Comtrade, None) => comtrade::read_columns(path, opts, bases)?,

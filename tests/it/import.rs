@@ -473,6 +473,53 @@ fn csv_options_semicolon_decimal_comma_per_unit_and_mapping() {
     assert!(checks.iter().any(|c| c["detail"].as_str().unwrap().contains("`Kommentar` is not numeric")));
 }
 
+/// The synthetic 50/s truth as a data portal or a PMU historian writes it: ISO 8601 time stamps
+/// with a UTC offset (passing midnight and a year's end), a units row under the header, the
+/// frequency in mHz and the power in kW. It scores as the plain CSV in seconds, Hz and MW; on
+/// 269c58e it was refused (`2025-12-31T23:59:57.000+01:00` "is not a number").
+#[test]
+fn csv_time_stamps_and_a_units_row_score_like_seconds() {
+    let dir = tempdir();
+    let unit = vs_unit(dir.path());
+    let s = synthetic(50.0, true, 3);
+    let plain = dir.path().join("plain.csv");
+    write_csv(&plain, &s);
+    let mut text = String::from("Timestamp,Frequency,Active power,Speed\n,mHz,kW,rpm\n");
+    for i in 0..s.t.len() {
+        // From 2025-12-31T23:59:57+01:00 (22:59:57 UTC), 20 ms apart, into 2026.
+        let ms = 86_397_000 + (i as u64) * 20;
+        let (day, ms) = if ms < 86_400_000 { ("2025-12-31", ms) } else { ("2026-01-01", ms - 86_400_000) };
+        let (h, m, sec, frac) = (ms / 3_600_000, ms / 60_000 % 60, ms / 1000 % 60, ms % 1000);
+        let _ =
+            writeln!(text, "{day}T{h:02}:{m:02}:{sec:02}.{frac:03}+01:00,{},{},{}", s.f[i] * 1e3, s.p[i] * 1e3, s.n[i]);
+    }
+    let pmu = dir.path().join("pmu.csv");
+    std::fs::write(&pmu, text).unwrap();
+    let u = unit.to_str().unwrap();
+    let (_, _, _, a) = score(&["--trace", plain.to_str().unwrap(), "--unit", u], &dir.path().join("a"));
+    let cols = "time=Timestamp,frequency=Frequency,power=Active power,speed=Speed";
+    let (code, out, err, b) =
+        score(&["--trace", pmu.to_str().unwrap(), "--unit", u, "--columns", cols], &dir.path().join("b"));
+    assert!(code < 2, "{out}{err}");
+    let (a, b) = (a.unwrap(), b.unwrap());
+    let (wa, wb) = (a["cases"][0]["windows"].as_array().unwrap(), b["cases"][0]["windows"].as_array().unwrap());
+    assert_eq!(wa.len(), wb.len());
+    for (wa, wb) in wa.iter().zip(wb) {
+        assert_eq!(wa["start_s"], wb["start_s"]);
+        for m in ["rocof_hz_per_s", "tau_eff_s", "mean_dp_mw", "dp_ratio", "response_time_s", "speed_min_rpm"] {
+            let (x, y) = (num(&wa[m]).unwrap(), num(&wb[m]).unwrap());
+            // mHz and kW → Hz and MW divide by 1000 again: a few ulps at most.
+            assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{m}: {x} vs {y}");
+        }
+    }
+    let checks = b["cases"][0]["data_quality"]["checks"].as_array().unwrap();
+    let detail = |name: &str| {
+        checks.iter().find(|c| c["check"] == name).map(|c| c["detail"].as_str().unwrap().to_owned()).unwrap()
+    };
+    assert!(detail("time stamps").contains("2025-12-31T22:59:57.000000000Z (line 3)"), "{checks:?}");
+    assert!(detail("units").contains("`Active power` in kW (the units row, line 2)"), "{checks:?}");
+}
+
 // ---------------------------------------------------------------------------------------------
 // COMTRADE: a small writer for the synthetic truth, in every data type and revision.
 // ---------------------------------------------------------------------------------------------
