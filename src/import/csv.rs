@@ -10,7 +10,9 @@
 //! The time column holds numbers (seconds, or the unit of `--units time=`) or time stamps
 //! ([`timestamp`]: `2025-04-28T12:32:57.120Z`, a time of day, …), which become seconds from the
 //! first row. A row of units under the header (`s,Hz,MW`) and a unit in a header (`P [kW]`,
-//! `f (mHz)`, PowerFactory's `… in MW`) set the units that `--units` does not.
+//! `f (mHz)`, PowerFactory's `… in MW`) set the units that `--units` does not. Two header rows
+//! (PowerFactory's objects over their variables) name each column by its variable, or
+//! `object/variable` where the variable repeats.
 
 use super::timestamp::{self, Kind, Stamp};
 use super::{Bases, Columns, ImportOptions, Locator, Quantity, Unit};
@@ -233,13 +235,55 @@ struct Layout {
     i_mech: Option<usize>,
 }
 
-fn layout(path: &Path, reader: &mut ::csv::Reader<&[u8]>, opts: &ImportOptions) -> Result<Layout> {
-    let headers: Vec<String> = reader
-        .headers()
-        .map_err(|e| parse_error(path, format!("cannot read the header row: {e}")))?
-        .iter()
-        .map(str::to_owned)
-        .collect();
+/// Whether the row under the header is a second header row: no cell a number, a time stamp or
+/// a unit, and one not empty (PowerFactory's export names the object in the first row and the
+/// variable with its unit in the second: `All calculations,Gen 1` over `Time in s,Active Power
+/// in MW`).
+fn is_second_header(rec: &::csv::StringRecord) -> bool {
+    let quantities = [Quantity::Time, Quantity::Frequency, Quantity::Power, Quantity::Speed];
+    rec.iter().any(|c| !c.is_empty())
+        && rec.iter().all(|c| {
+            c.parse::<f64>().is_err()
+                && timestamp::parse(c).is_none()
+                && quantities.iter().all(|&q| Unit::parse(q, c.trim_matches(['[', ']'])).is_none())
+        })
+}
+
+/// The column names of one header row, or of two: the second row's cell, or `first/second`
+/// where the second row's cell is not unique in it (two objects' `Active Power in MW`).
+fn column_names(first: &::csv::StringRecord, second: Option<&::csv::StringRecord>) -> Vec<String> {
+    let Some(second) = second else { return first.iter().map(str::to_owned).collect() };
+    let names: Vec<&str> = second.iter().collect();
+    (0..first.len().max(second.len()))
+        .map(|i| {
+            let (a, b) = (first.get(i).unwrap_or(""), second.get(i).unwrap_or(""));
+            if b.is_empty() {
+                a.to_owned()
+            } else if names.iter().filter(|&&n| n == b).count() > 1 && !a.is_empty() {
+                format!("{a}/{b}")
+            } else {
+                b.to_owned()
+            }
+        })
+        .collect()
+}
+
+/// What a header of two rows made of the column names.
+fn two_rows_check(first: &::csv::StringRecord, second: &::csv::StringRecord, headers: &[String]) -> QualityCheck {
+    QualityCheck {
+        check: "header".into(),
+        status: QualityStatus::Pass,
+        detail: format!(
+            "two header rows (line {} names the variables under line {}'s objects): the columns are named by \
+             the second (`object/variable` where it repeats): {}",
+            second.position().map_or(2, ::csv::Position::line),
+            first.position().map_or(1, ::csv::Position::line),
+            headers.join(", ")
+        ),
+    }
+}
+
+fn layout(path: &Path, headers: Vec<String>, opts: &ImportOptions) -> Result<Layout> {
     if headers.iter().all(String::is_empty) {
         return Err(parse_error(path, "no header row: the first line must name the columns".into()));
     }
@@ -289,6 +333,17 @@ struct Rows {
 }
 
 impl Rows {
+    fn new(n_cols: usize) -> Self {
+        Self {
+            values: vec![Vec::new(); n_cols],
+            not_numeric: vec![None; n_cols],
+            lines: Vec::new(),
+            first_stamp: None,
+            stamps: Vec::new(),
+            units_row: None,
+        }
+    }
+
     /// Takes a data row; on a cell that cannot be read: (its column, the reason).
     fn take(
         &mut self,
@@ -361,24 +416,25 @@ pub fn read_bytes(
         .comment(Some(b'#'))
         .trim(::csv::Trim::All)
         .flexible(true)
+        .has_headers(false)
         .from_reader(text.as_bytes());
-    let Layout { headers, i_time, i_freq, i_power, i_speed, i_mech } = layout(path, &mut reader, opts)?;
+    let record_error = |e: ::csv::Error| {
+        let line = e.position().map_or(0, ::csv::Position::line);
+        parse_error(path, format!("line {line}: {e}"))
+    };
+    let mut records = reader.records();
+    let first = records.next().transpose().map_err(record_error)?.unwrap_or_default();
+    // The row under the header: a second header row, or the first data row.
+    let mut pending = records.next().transpose().map_err(record_error)?;
+    let second = pending.take_if(|r| is_second_header(r));
+    let Layout { headers, i_time, i_freq, i_power, i_speed, i_mech } =
+        layout(path, column_names(&first, second.as_ref()), opts)?;
     let mapped = [Some(i_time), Some(i_freq), Some(i_power), i_speed, i_mech];
 
     let n_cols = headers.len();
-    let mut rows = Rows {
-        values: vec![Vec::new(); n_cols],
-        not_numeric: vec![None; n_cols],
-        lines: Vec::new(),
-        first_stamp: None,
-        stamps: Vec::new(),
-        units_row: None,
-    };
-    for rec in reader.records() {
-        let rec = rec.map_err(|e| {
-            let line = e.position().map_or(0, ::csv::Position::line);
-            parse_error(path, format!("line {line}: {e}"))
-        })?;
+    let mut rows = Rows::new(n_cols);
+    for rec in pending.into_iter().map(Ok).chain(records) {
+        let rec = rec.map_err(record_error)?;
         let line = rec.position().map_or(0, ::csv::Position::line) as usize;
         if rec.iter().all(str::is_empty) {
             continue;
@@ -400,6 +456,9 @@ pub fn read_bytes(
     }
     let Rows { values, not_numeric, lines, first_stamp, stamps, units_row } = rows;
     let mut checks = Vec::new();
+    if let Some(second) = &second {
+        checks.push(two_rows_check(&first, second, &headers));
+    }
     let unit_of = column_units(opts, &mapped, &headers, units_row.as_ref(), &mut checks);
     let time_s = match first_stamp {
         None => {
@@ -596,5 +655,33 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("line 3, column `power_mw`: `` is not a number (an empty cell"), "{e}");
+    }
+
+    /// PowerFactory's export: a row of objects over a row of variables with their units. The
+    /// columns are named by the variable, `object/variable` where two objects share one, and
+    /// the units come from `in MW`.
+    #[test]
+    fn two_header_rows_name_the_columns_by_their_variables() {
+        let text = "\"All calculations\",\"Gen 1\",\"Gen 2\",\"Gen 1\",\"Grid\"\n\
+                    \"Time in s\",\"Active Power in kW\",\"Active Power in kW\",\"Speed in p.u.\",\"Electrical Frequency in Hz\"\n\
+                    0,100000,50000,1,50\n0.01,101000,51000,0.99,49.99\n";
+        let o = opts(
+            "time=Time in s,frequency=Electrical Frequency in Hz,power=Gen 1/Active Power in kW,speed=Speed in p.u.",
+            "",
+        );
+        let (c, _, checks) = read_str(text, &o).unwrap();
+        assert_eq!(c.time_s, [0.0, 0.01]);
+        assert_eq!(c.power_mw, [100.0, 101.0]);
+        assert_eq!(c.frequency_hz, [50.0, 49.99]);
+        assert_eq!(c.speed_rpm.unwrap(), [375.0, 371.25]);
+        assert_eq!(c.extra, [("Gen 2/Active Power in kW".to_owned(), vec![50000.0, 51000.0])]);
+        assert_eq!(c.locator.describe(0), "line 3");
+        let header = checks.iter().find(|k| k.check == "header").expect("a header check");
+        assert!(header.detail.contains("two header rows (line 2"), "{header:?}");
+        // A mapping by the first row alone is refused with the names there are.
+        let e = read_str(text, &opts("time=Time in s,frequency=Electrical Frequency in Hz,power=Gen 1", ""))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no column `Gen 1` for power") && e.contains("Gen 1/Active Power in kW"), "{e}");
     }
 }
