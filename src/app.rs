@@ -355,6 +355,7 @@ pub fn score_request(a: &ScoreArgs) -> Result<ScoreRequest> {
             decimal_comma: a.decimal_comma,
             values: if a.secondary { ValueSide::Secondary } else { ValueSide::Primary },
             resample: a.resample.as_deref().map(Resample::parse).transpose()?.unwrap_or_default(),
+            span: a.span.as_deref().map(crate::import::Span::parse).transpose()?,
             three_phase: match &a.phasor.three_phase {
                 Some(_) => Some(phasor_options(&a.phasor, None)?),
                 None if a.phasor.rate.is_some() || a.phasor.class != crate::cli::PhasorClass::P => {

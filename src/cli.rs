@@ -350,12 +350,18 @@ pub struct ScoreArgs {
     #[arg(long)]
     pub secondary: bool,
     /// Put the samples on a uniform grid of this step (`1ms`, `20ms`, `0.5s`), `auto` or `off`.
-    /// Rows closer than 10 × the median step are interpolated linearly; across a longer gap (a
+    /// Rows closer than 100 × the median step are interpolated linearly; across a longer gap (a
     /// change-only export) the previous row is held until the next [default: auto, a record whose
     /// steps vary by more than 10 % goes on a grid of its median step rounded down to 1, 2 or 5 ×
     /// 10^k s, at least 1 ms].
     #[arg(long, value_name = "STEP")]
     pub resample: Option<String>,
+    /// Score only this part of the record, FROM:TO in seconds on its clock (time stamps are
+    /// seconds from the first row), either end may be left out: `300:620`, `:620`, `300:`. The
+    /// rest is cut before the data checks, so a record that ends in a collapse or a recorder's
+    /// fault is scored up to it [default: the whole record].
+    #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
+    pub span: Option<String>,
     /// Windows whose |RoCoF| is below this are listed as not scored and get no verdict, Hz/s
     /// [default: 0.002 pu/s of the unit's nominal frequency, 0.1 Hz/s at 50 Hz]. Also the
     /// event-detection threshold, unless --min-rocof-pu is given.

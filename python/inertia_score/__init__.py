@@ -399,6 +399,7 @@ def score(
     max_memory_mb: Optional[int] = None,
     verdicts: Optional[str] = None,
     resample: Optional[str] = None,
+    span: Optional[str] = None,
 ) -> Scorecard:
     """Scores a trace with the same metrics as ``run`` (``inertia-score score``).
 
@@ -411,7 +412,8 @@ def score(
     ``profile`` the RoCoF events are detected in the frequency. The further keywords are the
     command's flags of the same names (``--min-rocof``, ``--min-rocof-pu``, ``--required-tau``,
     ``--verdicts`` (a verdict family: ``paper``, ``rte-gfm-envelope``, ``ffr``, ``withstand``),
-    ``--resample`` (``auto``, ``off`` or a step such as ``1ms``);
+    ``--resample`` (``auto``, ``off`` or a step such as ``1ms``), ``--span`` (``"300:620"``: the
+    part of the record to score, seconds on its clock);
     for files also ``--separator``, ``--decimal-comma``, ``--secondary``, ``--three-phase``,
     ``--rate``, ``--class``); error messages name those flags.
     """
@@ -424,7 +426,7 @@ def score(
             common = dict(
                 out=_opt_path(out), formats=_formats(formats), units=unit_spec,
                 min_rocof=min_rocof_hz_per_s, min_rocof_pu=min_rocof_pu_per_s, required_tau=required_tau_s,
-                verdicts=verdicts, resample=resample,
+                verdicts=verdicts, resample=resample, span=span,
             )
             if _is_dataframe(trace) or isinstance(trace, Trace):
                 if any([separator, decimal_comma, secondary, three_phase, rate_hz]) or phasor_class != "P":

@@ -103,6 +103,7 @@ def score(
     max_memory_mb: Optional[int] = ...,
     verdicts: Optional[str] = ...,
     resample: Optional[str] = ...,
+    span: Optional[str] = ...,
 ) -> Scorecard: ...
 class Validation:
     passed: bool

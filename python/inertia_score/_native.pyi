@@ -45,6 +45,7 @@ def score_file(
     max_memory_mb: Optional[int] = ...,
     verdicts: Optional[str] = ...,
     resample: Optional[str] = ...,
+    span: Optional[str] = ...,
 ) -> Tuple[str, str]: ...
 def score_table(
     name: str,
@@ -60,6 +61,7 @@ def score_table(
     required_tau: Optional[float] = ...,
     verdicts: Optional[str] = ...,
     resample: Optional[str] = ...,
+    span: Optional[str] = ...,
 ) -> Tuple[str, str]: ...
 def validate(
     unit: str,

@@ -186,6 +186,7 @@ struct ScoreFlags {
     class: PhasorClass,
     verdicts: Option<VerdictFamily>,
     resample: Option<String>,
+    span: Option<String>,
 }
 
 /// `--verdicts FAMILY` by its name on the command line.
@@ -222,6 +223,7 @@ impl ScoreFlags {
             required_tau: self.required_tau,
             phasor: PhasorArgs { three_phase: self.three_phase, rate: self.rate, class: self.class },
             resample: self.resample,
+            span: self.span,
             verdicts: self.verdicts,
         }
     }
@@ -261,7 +263,8 @@ fn score_with(
 #[pyfunction]
 #[pyo3(signature = (trace, unit, profile=None, out=None, formats=Vec::new(), columns=None, units=None,
     separator=None, decimal_comma=false, secondary=false, min_rocof=None, min_rocof_pu=None, required_tau=None,
-    three_phase=None, rate=None, phasor_class="P", max_steps=None, max_memory_mb=None, verdicts=None, resample=None))]
+    three_phase=None, rate=None, phasor_class="P", max_steps=None, max_memory_mb=None, verdicts=None, resample=None,
+    span=None))]
 fn score_file(
     py: Python<'_>,
     trace: PathBuf,
@@ -284,6 +287,7 @@ fn score_file(
     max_memory_mb: Option<u64>,
     verdicts: Option<String>,
     resample: Option<String>,
+    span: Option<String>,
 ) -> PyResult<(String, String)> {
     let flags = ScoreFlags {
         unit,
@@ -301,6 +305,7 @@ fn score_file(
         class: self::phasor_class(phasor_class)?,
         verdicts: verdict_family(verdicts.as_deref())?,
         resample,
+        span,
     };
     let formats = report_formats(&formats)?;
     let limits = (limit("--max-steps", max_steps)?, limit("--max-memory-mb", max_memory_mb)?);
@@ -359,7 +364,7 @@ fn table_csv(columns: &[(String, Column<'_>)]) -> PyResult<Vec<u8>> {
 /// and read by the same reader as a file named `name`, so it scores exactly as that file.
 #[pyfunction]
 #[pyo3(signature = (name, columns, unit, profile=None, out=None, formats=Vec::new(), column_map=None,
-    units=None, min_rocof=None, min_rocof_pu=None, required_tau=None, verdicts=None, resample=None))]
+    units=None, min_rocof=None, min_rocof_pu=None, required_tau=None, verdicts=None, resample=None, span=None))]
 fn score_table(
     py: Python<'_>,
     name: PathBuf,
@@ -375,6 +380,7 @@ fn score_table(
     required_tau: Option<f64>,
     verdicts: Option<String>,
     resample: Option<String>,
+    span: Option<String>,
 ) -> PyResult<(String, String)> {
     let columns: Vec<(String, Column<'_>)> = columns
         .into_iter()
@@ -407,6 +413,7 @@ fn score_table(
         class: PhasorClass::P,
         verdicts: verdict_family(verdicts.as_deref())?,
         resample,
+        span,
     };
     let formats = report_formats(&formats)?;
     score_with(py, &flags.args(name, out), formats, (None, None), |req| runner::score_recording_csv(req, &bytes))

@@ -110,6 +110,42 @@ def test_a_dataframe_scores_as_the_same_csv(recorded: Path, profile: Path | None
     assert any("column `note` is not numeric" in c["detail"] for c in checks), checks
 
 
+def test_a_dataframe_with_datetimes_and_a_span_scores_as_seconds(recorded: Path) -> None:
+    """A historian's table: the time as pandas datetimes (with a UTC offset) instead of seconds,
+    and a collapse after the event cut off with ``span``. It scores as the seconds, to the
+    rounding of the clock."""
+    pd = pytest.importorskip("pandas")
+    df = pd.read_csv(recorded / "trace.csv")
+    want = isc.score(df, UNIT_KD8, RAMP, name="trace.csv").to_dict()["cases"][0]
+    stamped = df.copy()
+    # Whole nanoseconds, as a recorder stamps them (from float seconds pandas rounds some 1 ns off).
+    ns = pd.to_timedelta((df["time_s"] * 1e9).round().astype("int64"), unit="ns")
+    stamped["time_s"] = pd.Timestamp("2025-04-28 12:32:00", tz="Europe/Madrid") + ns
+    # The recorder's last row: the bus is dead, the frequency reads 0.
+    dead = stamped.iloc[[-1]].copy()
+    dead["time_s"] += pd.Timedelta(seconds=1)
+    dead["frequency_hz"] = 0.0
+    stamped = pd.concat([stamped, dead], ignore_index=True)
+    with pytest.raises(isc.InertiaScoreError, match="frequency"):
+        isc.score(stamped, UNIT_KD8, RAMP, name="trace.csv")
+    end = float(df["time_s"].iloc[-1])
+    got = isc.score(stamped, UNIT_KD8, RAMP, name="trace.csv", span=f":{end}").to_dict()["cases"][0]
+    # The simulation's clock is 1 + i·h in floating point, the stamps' whole nanoseconds: a few
+    # ulps apart, and the scores with them.
+    for key in ("windows", "verdicts"):
+        assert len(got[key]) == len(want[key]), key
+        for w, v in zip(got[key], want[key]):
+            assert w.keys() == v.keys()
+            for k in v:
+                if isinstance(v[k], float):
+                    assert w[k] == pytest.approx(v[k], rel=1e-9, abs=1e-12), (key, k)
+                else:
+                    assert w[k] == v[k], (key, k)
+    details = {c["check"]: c["detail"] for c in got["data_quality"]["checks"]}
+    assert "2025-04-28T10:32:00.000000000Z" in details["time stamps"], details
+    assert details["span"].startswith(f"scored 0 s to {end:g} s"), details
+
+
 def test_a_simulated_trace_scores_as_its_csv(recorded: Path) -> None:
     trace = isc.simulate(UNIT_KD8, RAMP, step_s=0.002)
     done = cli("score", "--trace", "trace.csv", "--unit", UNIT_KD8, "--profile", RAMP, "--out", "o", cwd=recorded)

@@ -306,6 +306,8 @@ pub struct ImportOptions {
     pub three_phase: Option<phasor::PhasorOptions>,
     /// Onto a uniform grid ([`resample`]): by default only a record that is not uniform.
     pub resample: resample::Resample,
+    /// The part of the record to keep ([`Span`]); `None`: all of it.
+    pub span: Option<Span>,
 }
 
 impl Default for ImportOptions {
@@ -318,7 +320,94 @@ impl Default for ImportOptions {
             values: ValueSide::Primary,
             three_phase: None,
             resample: resample::Resample::Auto,
+            span: None,
         }
+    }
+}
+
+/// The part of a record to score, in seconds on its clock (a CSV's time stamps already turned
+/// into seconds from the first row), both ends included: `--span 300:620`, `:620`, `300:`. It is
+/// cut before the data checks, so a record whose end is a collapse (a blackout's frequency going
+/// to 0) or a recorder's fault can be scored up to it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Span {
+    pub from_s: Option<f64>,
+    pub to_s: Option<f64>,
+}
+
+impl Span {
+    /// Parses `FROM:TO`, either side may be empty.
+    pub fn parse(spec: &str) -> Result<Self> {
+        let usage = |why: &str| {
+            Error::Usage(format!("--span: `{spec}` {why} (FROM:TO in seconds, e.g. 300:620, :620 or 300:)"))
+        };
+        let (a, b) = spec.split_once(':').ok_or_else(|| usage("is not FROM:TO"))?;
+        let end = |v: &str| -> Result<Option<f64>> {
+            let v = v.trim();
+            if v.is_empty() {
+                return Ok(None);
+            }
+            v.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .map(Some)
+                .ok_or_else(|| usage("has an end that is not a number"))
+        };
+        let span = Self { from_s: end(a)?, to_s: end(b)? };
+        match (span.from_s, span.to_s) {
+            (None, None) => Err(usage("names neither end")),
+            (Some(f), Some(t)) if t <= f => Err(usage("ends before it starts")),
+            _ => Ok(span),
+        }
+    }
+
+    /// The columns of the rows inside the span, and the check that says what was kept.
+    fn cut(self, mut c: Columns) -> Result<(Columns, QualityCheck)> {
+        let t = &c.time_s;
+        let (n, t0, t1) = (t.len(), t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(0.0));
+        let a = self.from_s.map_or(0, |f| t.partition_point(|&x| x < f));
+        let b = self.to_s.map_or(n, |e| t.partition_point(|&x| x <= e));
+        let shown = |v: Option<f64>, dflt: f64| crate::error::num(v.unwrap_or(dflt));
+        if b < a + 2 {
+            return Err(Error::Usage(format!(
+                "--span {}:{}: `{}` keeps {} sample(s) of its {n} ({} s to {} s); a trace needs 2 or more",
+                shown(self.from_s, t0),
+                shown(self.to_s, t1),
+                c.locator.file().display(),
+                b.saturating_sub(a),
+                crate::error::num(t0),
+                crate::error::num(t1),
+            )));
+        }
+        let keep = |v: &mut Vec<f64>| {
+            v.truncate(b);
+            v.drain(..a);
+        };
+        keep(&mut c.time_s);
+        keep(&mut c.frequency_hz);
+        keep(&mut c.power_mw);
+        if let Some(v) = c.speed_rpm.as_mut() {
+            keep(v);
+        }
+        for (_, v) in &mut c.extra {
+            keep(v);
+        }
+        let check = QualityCheck {
+            check: "span".into(),
+            status: inertia_metrics::QualityStatus::Pass,
+            detail: format!(
+                "scored {} s to {} s of the record's {} s to {} s ({} of {n} samples, {} to {})",
+                crate::error::num(c.time_s[0]),
+                crate::error::num(c.time_s[c.time_s.len() - 1]),
+                crate::error::num(t0),
+                crate::error::num(t1),
+                b - a,
+                c.locator.describe(a),
+                c.locator.describe(b - 1),
+            ),
+        };
+        c.locator = Locator::Cut { inner: Box::new(c.locator), first: a };
+        Ok((c, check))
     }
 }
 
@@ -334,13 +423,15 @@ pub enum Locator {
     /// A record put on a uniform grid ([`resample`]): each grid sample names the row at or
     /// before it in the file.
     Resampled { inner: Box<Locator>, rows: Vec<usize> },
+    /// The part of a record kept by a [`Span`]: sample `i` is the record's sample `first + i`.
+    Cut { inner: Box<Locator>, first: usize },
 }
 
 impl Locator {
     pub fn file(&self) -> &Path {
         match self {
             Self::Lines { file, .. } | Self::Records { file, .. } | Self::Phasors { file, .. } => file,
-            Self::Resampled { inner, .. } => inner.file(),
+            Self::Resampled { inner, .. } | Self::Cut { inner, .. } => inner.file(),
         }
     }
 
@@ -359,6 +450,7 @@ impl Locator {
             Self::Resampled { inner, rows } => {
                 rows.get(row).map_or_else(|| format!("sample {}", row + 1), |&r| inner.describe(r))
             }
+            Self::Cut { inner, first } => inner.describe(first + row),
         }
     }
 
@@ -421,6 +513,14 @@ impl Format {
     }
 }
 
+/// The columns inside `span` (all of them without one); the cut is named in `checks`.
+fn cut(columns: Columns, span: Option<Span>, checks: &mut Vec<QualityCheck>) -> Result<Columns> {
+    let Some(span) = span else { return Ok(columns) };
+    let (columns, check) = span.cut(columns)?;
+    checks.push(check);
+    Ok(columns)
+}
+
 /// A CSV trace already in memory, read and checked as [`import`] reads the same bytes from a
 /// file named `path` (which names them in messages and the provenance).
 pub fn import_csv_bytes(path: &Path, bytes: &[u8], opts: &ImportOptions, bases: &Bases) -> Result<Imported> {
@@ -431,6 +531,7 @@ pub fn import_csv_bytes(path: &Path, bytes: &[u8], opts: &ImportOptions, bases: 
         )));
     }
     let (columns, format, mut checks) = csv::read_bytes(path, bytes, opts, bases)?;
+    let columns = cut(columns, opts.span, &mut checks)?;
     let (trace, mut more) = quality::check_columns(columns.clone(), bases)?;
     checks.append(&mut more);
     Ok(Imported { trace, format, locator: columns.locator, checks, sources: columns.sources, undefined: Vec::new() })
@@ -462,6 +563,7 @@ pub fn import(path: &Path, opts: &ImportOptions, bases: &Bases) -> Result<Import
             )))
         }
     };
+    let columns = cut(columns, opts.span, &mut checks)?;
     let (trace, mut more) = quality::check_columns(columns.clone(), bases)?;
     checks.append(&mut more);
     // Phasors are on the estimator's own reporting grid; a span left out is a dead bus, which

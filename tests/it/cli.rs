@@ -359,6 +359,11 @@ fn help_teaches_every_flag_an_example_and_the_exit_codes() {
     }
     let top = run(&["--help"]).stdout;
     assert!(top.contains("1 scored and some verdict fails") && top.contains("2 bad input"), "{top}");
+    // The resampling rule as the code applies it (the help said 10 × where the rule is 100 ×).
+    let score = run(&["score", "--help"]).stdout;
+    let gap = format!("Rows closer than {} × the median step", inertia_score::import::resample::HOLD_GAP_FACTOR);
+    let tolerance = format!("vary by more than {} %", 100.0 * inertia_score::import::resample::UNIFORM_TOLERANCE);
+    assert!(score.contains(&gap) && score.contains(&tolerance), "{score}");
 }
 
 #[test]

@@ -520,6 +520,52 @@ fn csv_time_stamps_and_a_units_row_score_like_seconds() {
     assert!(detail("units").contains("`Active power` in kW (the units row, line 2)"), "{checks:?}");
 }
 
+/// A blackout's record: the event, then the collapse (the frequency falls to 0 Hz as the bus
+/// dies). The whole record is refused, naming the first dead line; `--span :6` scores the event
+/// as the record without the collapse, and says what it kept. An empty or inverted span is a
+/// usage error.
+#[test]
+fn span_scores_a_record_up_to_its_collapse() {
+    let dir = tempdir();
+    let unit = vs_unit(dir.path());
+    let s = synthetic(50.0, true, 4);
+    let plain = dir.path().join("plain.csv");
+    write_csv(&plain, &s);
+    let mut text = std::fs::read_to_string(&plain).unwrap();
+    for k in 1..=100 {
+        let t = 6.0 + f64::from(k) / 50.0;
+        let _ = writeln!(text, "{t},{},{},{}", (F0 - f64::from(k)).max(0.0), 0.0, 300.0);
+    }
+    let dead = dir.path().join("blackout.csv");
+    std::fs::write(&dead, text).unwrap();
+    let u = unit.to_str().unwrap();
+    let d = dead.to_str().unwrap();
+    let (code, _, err, _) = score(&["--trace", d, "--unit", u], &dir.path().join("whole"));
+    assert_eq!(code, 2, "{err}");
+    // 301 rows of data from line 2, the collapse from line 303 (49 Hz, 48 Hz, …): line 328 is
+    // the first below half the nominal frequency.
+    assert!(err.contains("blackout.csv") && err.contains("line 328: frequency"), "{err}");
+    let (_, _, _, a) = score(&["--trace", plain.to_str().unwrap(), "--unit", u], &dir.path().join("a"));
+    let (code, out, err, b) = score(&["--trace", d, "--unit", u, "--span", ":6"], &dir.path().join("b"));
+    assert!(code < 2, "{out}{err}");
+    let (a, b) = (a.unwrap(), b.unwrap());
+    assert_eq!(a["cases"][0]["windows"], b["cases"][0]["windows"]);
+    assert_eq!(a["cases"][0]["verdicts"], b["cases"][0]["verdicts"]);
+    let checks = b["cases"][0]["data_quality"]["checks"].as_array().unwrap();
+    let span = checks.iter().find(|c| c["check"] == "span").expect("a span check")["detail"].as_str().unwrap();
+    assert_eq!(span, "scored 0 s to 6 s of the record's 0 s to 8 s (301 of 401 samples, line 2 to line 302)");
+    for (spec, needle) in [
+        ("100:200", "keeps 0 sample(s) of its 401 (0 s to 8 s)"),
+        ("5:3", "ends before it starts"),
+        ("x:3", "not a number"),
+        (":", "names neither end"),
+    ] {
+        let (code, _, err, _) = score(&["--trace", d, "--unit", u, "--span", spec], &dir.path().join("c"));
+        assert_eq!(code, 2, "{spec}: {err}");
+        assert!(err.contains(needle), "{spec}: {err}");
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // COMTRADE: a small writer for the synthetic truth, in every data type and revision.
 // ---------------------------------------------------------------------------------------------
