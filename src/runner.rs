@@ -86,6 +86,10 @@ pub fn simulate_model(
     simulate_model_with(model, profile, step_s, Method::default())
 }
 
+/// Rows the recorder gathers before it moves them into the columns (a block of 24 channels is
+/// 48 KiB).
+const ROWS_PER_BLOCK: usize = 256;
+
 /// [`simulate_model`] with the steps taken by `method` ([`Method::Rk4`]: RK4 at every step, the
 /// reference the default is checked against).
 pub fn simulate_model_with(
@@ -98,22 +102,32 @@ pub fn simulate_model_with(
     let names = model.channel_names();
     let n = grid.len();
     let mut t = Vec::with_capacity(n);
-    let mut f = Vec::with_capacity(n);
-    let mut p = Vec::with_capacity(n);
-    let mut s = Vec::with_capacity(n);
-    let mut extra: Vec<Vec<f64>> = names.iter().map(|_| Vec::with_capacity(n)).collect();
-    let mut row = vec![0.0; ROW_HEAD + names.len()];
+    let width = ROW_HEAD + names.len();
+    // Every channel's column (frequency, power, speed, then the model's), filled from a block of
+    // rows at a time: one copy per row, and a transposition of a block that stays in cache.
+    let mut columns: Vec<Vec<f64>> = (0..width).map(|_| Vec::with_capacity(n)).collect();
+    let mut block: Vec<f64> = Vec::with_capacity(ROWS_PER_BLOCK * width);
+    let flush = |block: &mut Vec<f64>, columns: &mut [Vec<f64>]| {
+        for (j, col) in columns.iter_mut().enumerate() {
+            col.extend(block.iter().skip(j).step_by(width));
+        }
+        block.clear();
+    };
+    let mut row = vec![0.0; width];
     let mut x = model.initial_state();
     integrate_with(model, &mut x, &grid, &mut row, method, |_, ti, _, row| {
         t.push(ti);
-        f.push(row[0]);
-        p.push(row[1]);
-        s.push(row[2]);
-        for (col, v) in extra.iter_mut().zip(&row[ROW_HEAD..]) {
-            col.push(*v);
+        block.extend_from_slice(row);
+        if block.len() == ROWS_PER_BLOCK * width {
+            flush(&mut block, &mut columns);
         }
     })
     .map_err(|d| SimulationFailure { t_s: d.t_s, message: d.to_string() })?;
+    flush(&mut block, &mut columns);
+    let mut columns = columns.into_iter();
+    let (f, p, s) =
+        (columns.next().unwrap_or_default(), columns.next().unwrap_or_default(), columns.next().unwrap_or_default());
+    let extra = columns;
     let not_finite = |e: TraceError, t: &[f64]| match e {
         TraceError::NotFinite { channel, row } => SimulationFailure {
             t_s: t[row],

@@ -162,8 +162,6 @@ pub enum Method {
 
 /// Adams–Bashforth 4 weights of f_n, f_{n−1}, f_{n−2}, f_{n−3}.
 const AB4: [f64; 4] = [55.0 / 24.0, -59.0 / 24.0, 37.0 / 24.0, -9.0 / 24.0];
-/// Adams–Moulton 4 weights of f_{n+1}, f_n, f_{n−1}, f_{n−2}.
-const AM4: [f64; 4] = [9.0 / 24.0, 19.0 / 24.0, -5.0 / 24.0, 1.0 / 24.0];
 /// Milne's device: the predictor's local error is 251/270 of corrector − predictor.
 const MILNE: f64 = 251.0 / 270.0;
 
@@ -225,7 +223,7 @@ impl Adams {
         t_next: f64,
         h: f64,
         x: &mut [f64],
-        k1: &mut [f64],
+        k1: &mut Vec<f64>,
         row: &mut [f64],
     ) -> bool {
         let hist = &self.history;
@@ -241,16 +239,22 @@ impl Adams {
         } else {
             sys.derivatives_recorded(t_next, &self.predicted, &mut self.k, &mut self.row);
         }
-        let accepted = self.predicted.iter().zip(x.iter()).zip(&self.k).zip(f0).zip(f1).zip(f2).all(
-            |(((((&p, &xi), &k), a), b), c)| {
-                let corrected = xi + h * (AM4[0] * k + AM4[1] * a + AM4[2] * b + AM4[3] * c);
+        // Corrector − predictor is (9h/24)·(f_{n+1} − 4f_n + 6f_{n−1} − 4f_{n−2} + f_{n−3}), the
+        // AM4 and AB4 weights subtracted: the fourth difference of the derivatives, without the
+        // cancellation of x in (x + …) − (x + …).
+        let scale = MILNE * 9.0 / 24.0 * h;
+        // Every state is tested (no early exit: the loop stays branch-free).
+        let accepted = self.predicted.iter().zip(&self.k).zip(f0).zip(f1).zip(f2).zip(f3).fold(
+            true,
+            |ok, (((((&p, &k), a), b), c), d)| {
+                let fourth = (k + d) - 4.0 * (a + c) + 6.0 * b;
                 // A non-finite value fails the comparison: RK4 then takes the step.
-                MILNE * (corrected - p).abs() <= AB_TOLERANCE * p.abs().max(1.0)
+                ok & ((scale * fourth).abs() <= AB_TOLERANCE * p.abs().max(1.0))
             },
         );
         if accepted {
             x.copy_from_slice(&self.predicted);
-            k1.copy_from_slice(&self.k);
+            std::mem::swap(k1, &mut self.k);
             row.copy_from_slice(&self.row);
         }
         accepted
@@ -364,7 +368,6 @@ pub fn integrate_with<D: Dynamics + ?Sized>(
             rk.first_stage(sys, w[0], x, row);
         }
         observe(sys, w[0], x, row);
-        good.copy_from_slice(x);
         if breaks.next_if(|&&b| b == n).is_some() {
             h_prev = 0.0;
         }
@@ -373,17 +376,19 @@ pub fn integrate_with<D: Dynamics + ?Sized>(
             adams.history.push(&rk.k1, h_prev);
             adams.try_step(sys, w[1], h, x, &mut rk.k1, row)
         };
+        // An accepted Adams step is finite (a non-finite value fails its check); RK4's is checked.
         if !evaluated {
+            good.copy_from_slice(x);
             rk.finish(sys, w[0], h, x);
-        }
-        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            x.copy_from_slice(&good);
-            return Err(Diverged {
-                t_good_s: w[0],
-                t_s: w[1],
-                state: sys.state_name(i),
-                cause: sys.diagnose(w[0], w[1], x),
-            });
+            if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+                x.copy_from_slice(&good);
+                return Err(Diverged {
+                    t_good_s: w[0],
+                    t_s: w[1],
+                    state: sys.state_name(i),
+                    cause: sys.diagnose(w[0], w[1], x),
+                });
+            }
         }
         let before = sys.discrete_state();
         rk.stage.copy_from_slice(x);

@@ -58,7 +58,10 @@ fn check_channel(name: &str, values: &[f64], n: usize) -> Result<(), TraceError>
     if values.len() != n {
         return Err(TraceError::LengthMismatch { channel: name.to_owned(), expected: n, found: values.len() });
     }
-    if let Some(row) = values.iter().position(|v| !v.is_finite()) {
+    // Branch-free over blocks (the compiler vectorises the fold); the row only on a failure.
+    let finite = values.chunks(256).all(|block| block.iter().fold(true, |ok, v| ok & v.is_finite()));
+    if !finite {
+        let row = values.iter().position(|v| !v.is_finite()).unwrap_or_default();
         return Err(TraceError::NotFinite { channel: name.to_owned(), row });
     }
     Ok(())
