@@ -426,6 +426,19 @@ fn bad_csv_input_exits_2_naming_file_and_line() {
     expect_exit_2(dir.path(), &p, &["--columns", "time=t,frequency=f,power=P"], &["no column `P`", "t, f, p"]);
 }
 
+/// The first case of two scorecards has the same windows, and their `metrics` agree to 1e-9.
+fn same_windows(a: &Value, b: &Value, metrics: &[&str]) {
+    let (wa, wb) = (a["cases"][0]["windows"].as_array().unwrap(), b["cases"][0]["windows"].as_array().unwrap());
+    assert_eq!(wa.len(), wb.len());
+    for (wa, wb) in wa.iter().zip(wb) {
+        assert_eq!(wa["start_s"], wb["start_s"]);
+        for m in metrics {
+            let (x, y) = (num(&wa[*m]).unwrap(), num(&wb[*m]).unwrap());
+            assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{m}: {x} vs {y}");
+        }
+    }
+}
+
 #[test]
 fn csv_options_semicolon_decimal_comma_per_unit_and_mapping() {
     // The synthetic 50/s truth written as a European export: `;`, decimal commas, pu values,
@@ -460,15 +473,8 @@ fn csv_options_semicolon_decimal_comma_per_unit_and_mapping() {
     );
     assert!(code < 2, "{out}{err}");
     let (a, b) = (a.unwrap(), b.unwrap());
-    for (wa, wb) in
-        a["cases"][0]["windows"].as_array().unwrap().iter().zip(b["cases"][0]["windows"].as_array().unwrap())
-    {
-        for m in ["rocof_hz_per_s", "tau_eff_s", "mean_dp_mw", "speed_min_rpm"] {
-            let (x, y) = (num(&wa[m]).unwrap(), num(&wb[m]).unwrap());
-            // pu → physical multiplies by the base again: a few ulps at most.
-            assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{m}: {x} vs {y}");
-        }
-    }
+    // pu → physical multiplies by the base again: a few ulps at most.
+    same_windows(&a, &b, &["rocof_hz_per_s", "tau_eff_s", "mean_dp_mw", "speed_min_rpm"]);
     let checks = b["cases"][0]["data_quality"]["checks"].as_array().unwrap();
     assert!(checks.iter().any(|c| c["detail"].as_str().unwrap().contains("`Kommentar` is not numeric")));
 }
@@ -502,16 +508,12 @@ fn csv_time_stamps_and_a_units_row_score_like_seconds() {
         score(&["--trace", pmu.to_str().unwrap(), "--unit", u, "--columns", cols], &dir.path().join("b"));
     assert!(code < 2, "{out}{err}");
     let (a, b) = (a.unwrap(), b.unwrap());
-    let (wa, wb) = (a["cases"][0]["windows"].as_array().unwrap(), b["cases"][0]["windows"].as_array().unwrap());
-    assert_eq!(wa.len(), wb.len());
-    for (wa, wb) in wa.iter().zip(wb) {
-        assert_eq!(wa["start_s"], wb["start_s"]);
-        for m in ["rocof_hz_per_s", "tau_eff_s", "mean_dp_mw", "dp_ratio", "response_time_s", "speed_min_rpm"] {
-            let (x, y) = (num(&wa[m]).unwrap(), num(&wb[m]).unwrap());
-            // mHz and kW → Hz and MW divide by 1000 again: a few ulps at most.
-            assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{m}: {x} vs {y}");
-        }
-    }
+    // mHz and kW → Hz and MW divide by 1000 again: a few ulps at most.
+    same_windows(
+        &a,
+        &b,
+        &["rocof_hz_per_s", "tau_eff_s", "mean_dp_mw", "dp_ratio", "response_time_s", "speed_min_rpm"],
+    );
     let checks = b["cases"][0]["data_quality"]["checks"].as_array().unwrap();
     let detail = |name: &str| {
         checks.iter().find(|c| c["check"] == name).map(|c| c["detail"].as_str().unwrap().to_owned()).unwrap()
