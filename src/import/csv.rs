@@ -107,7 +107,8 @@ fn header_unit(name: &str) -> Option<&str> {
     name.rsplit_once(" in ").map(|(_, u)| u.trim())
 }
 
-/// A units row under the header (`s,Hz,MW`, `[s],[Hz],[MW]`, or `,mHz,kW` over time stamps):
+/// A units row under the header (`s,Hz,MW`, `[s],[Hz],[MW]`, `(s),(Hz),(MW)`, or `,mHz,kW` over
+/// time stamps):
 /// the first row after the header when none of its mapped cells is a number or a time stamp and
 /// one of them names a unit of its quantity. Each mapped cell must then be a unit of its
 /// quantity or empty (the default); `None` when the row is data.
@@ -117,12 +118,13 @@ fn read_units_row(
     rec: &::csv::StringRecord,
     mapped: &[Option<usize>; 5],
     headers: &[String],
+    decimal_comma: bool,
 ) -> Result<Option<[Option<Unit>; 5]>> {
-    let cell = |c: usize| {
-        let v = rec.get(c).unwrap_or("").trim();
-        v.strip_prefix('[').and_then(|v| v.strip_suffix(']')).unwrap_or(v).trim()
-    };
-    let data = mapped.iter().flatten().any(|&c| cell(c).parse::<f64>().is_ok() || timestamp::parse(cell(c)).is_some());
+    let cell = |c: usize| unit_cell(rec.get(c).unwrap_or(""));
+    let data = mapped
+        .iter()
+        .flatten()
+        .any(|&c| number(cell(c), decimal_comma).is_some() || timestamp::parse(cell(c)).is_some());
     let a_unit = mapped.iter().zip(QUANTITIES).any(|(c, q)| c.is_some_and(|c| Unit::parse(q, cell(c)).is_some()));
     if data || !a_unit {
         return Ok(None);
@@ -239,14 +241,24 @@ struct Layout {
 /// a unit, and one not empty (PowerFactory's export names the object in the first row and the
 /// variable with its unit in the second: `All calculations,Gen 1` over `Time in s,Active Power
 /// in MW`).
-fn is_second_header(rec: &::csv::StringRecord) -> bool {
+fn is_second_header(rec: &::csv::StringRecord, decimal_comma: bool) -> bool {
     let quantities = [Quantity::Time, Quantity::Frequency, Quantity::Power, Quantity::Speed];
     rec.iter().any(|c| !c.is_empty())
         && rec.iter().all(|c| {
-            c.parse::<f64>().is_err()
+            number(c, decimal_comma).is_none()
                 && timestamp::parse(c).is_none()
-                && quantities.iter().all(|&q| Unit::parse(q, c.trim_matches(['[', ']'])).is_none())
+                && quantities.iter().all(|&q| Unit::parse(q, unit_cell(c)).is_none())
         })
+}
+
+/// A cell of a units row without its brackets: `[s]`, `(Hz)` → `s`, `Hz`.
+fn unit_cell(cell: &str) -> &str {
+    let v = cell.trim();
+    [('[', ']'), ('(', ')')]
+        .iter()
+        .find_map(|&(a, b)| v.strip_prefix(a).and_then(|v| v.strip_suffix(b)))
+        .unwrap_or(v)
+        .trim()
 }
 
 /// The column names of one header row, or of two: the second row's cell, or `first/second`
@@ -283,18 +295,30 @@ fn two_rows_check(first: &::csv::StringRecord, second: &::csv::StringRecord, hea
     }
 }
 
-fn layout(path: &Path, headers: Vec<String>, opts: &ImportOptions) -> Result<Layout> {
+/// Where the mapped columns are. A mapped name must be in the header once; the other columns
+/// are kept as channels under their names, an empty name as `column N` and a name the header
+/// holds twice (Excel's unnamed columns, two `Q`s) as `NAME (column N)`.
+fn layout(path: &Path, mut headers: Vec<String>, opts: &ImportOptions) -> Result<Layout> {
     if headers.iter().all(String::is_empty) {
         return Err(parse_error(path, "no header row: the first line must name the columns".into()));
     }
-    for (i, h) in headers.iter().enumerate() {
-        if let Some(j) = headers[..i].iter().position(|o| o == h) {
-            return Err(parse_error(path, format!("column `{h}` appears twice (columns {} and {})", j + 1, i + 1)));
-        }
-    }
     let cols = &opts.columns;
+    let lookup = |name: &str, key: &str| -> Result<Option<usize>> {
+        let mut at = headers.iter().enumerate().filter(|(_, h)| *h == name).map(|(i, _)| i);
+        match (at.next(), at.next()) {
+            (Some(i), Some(j)) => Err(parse_error(
+                path,
+                format!(
+                    "line 1: column `{name}` for {key} appears twice (columns {} and {}): rename one",
+                    i + 1,
+                    j + 1
+                ),
+            )),
+            (i, _) => Ok(i),
+        }
+    };
     let find = |name: &str, key: &str| -> Result<usize> {
-        headers.iter().position(|h| h == name).ok_or_else(|| {
+        lookup(name, key)?.ok_or_else(|| {
             parse_error(
                 path,
                 format!(
@@ -309,10 +333,22 @@ fn layout(path: &Path, headers: Vec<String>, opts: &ImportOptions) -> Result<Lay
     let i_power = find(&cols.power, "power")?;
     let i_speed = match &cols.speed {
         Some(name) if cols.speed_explicit => Some(find(name, "speed")?),
-        Some(name) => headers.iter().position(|h| h == name),
+        Some(name) => lookup(name, "speed")?,
         None => None,
     };
     let i_mech = cols.mech_power.as_deref().map(|n| find(n, "mech_power")).transpose()?;
+    let mapped = [Some(i_time), Some(i_freq), Some(i_power), i_speed, i_mech];
+    let names = headers.clone();
+    for (i, h) in headers.iter_mut().enumerate() {
+        if mapped.contains(&Some(i)) {
+            continue;
+        }
+        if h.is_empty() {
+            *h = format!("column {}", i + 1);
+        } else if names.iter().filter(|n| *n == h).count() > 1 {
+            *h = format!("{h} (column {})", i + 1);
+        }
+    }
     Ok(Layout { headers, i_time, i_freq, i_power, i_speed, i_mech })
 }
 
@@ -426,7 +462,7 @@ pub fn read_bytes(
     let first = records.next().transpose().map_err(record_error)?.unwrap_or_default();
     // The row under the header: a second header row, or the first data row.
     let mut pending = records.next().transpose().map_err(record_error)?;
-    let second = pending.take_if(|r| is_second_header(r));
+    let second = pending.take_if(|r| is_second_header(r, opts.decimal_comma));
     let Layout { headers, i_time, i_freq, i_power, i_speed, i_mech } =
         layout(path, column_names(&first, second.as_ref()), opts)?;
     let mapped = [Some(i_time), Some(i_freq), Some(i_power), i_speed, i_mech];
@@ -446,7 +482,7 @@ pub fn read_bytes(
             ));
         }
         if rows.lines.is_empty() && rows.units_row.is_none() {
-            if let Some(units) = read_units_row(path, line, &rec, &mapped, &headers)? {
+            if let Some(units) = read_units_row(path, line, &rec, &mapped, &headers, opts.decimal_comma)? {
                 rows.units_row = Some((line, units));
                 continue;
             }
@@ -683,5 +719,38 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("no column `Gen 1` for power") && e.contains("Gen 1/Active Power in kW"), "{e}");
+    }
+
+    /// A European export with one header row: its first data row, in decimal commas, is data,
+    /// not a second header row; a units row in parentheses is a units row.
+    #[test]
+    fn decimal_commas_and_parenthesised_units_are_not_header_rows() {
+        let mut o = opts("time=t,frequency=f,power=P", "");
+        o.decimal_comma = true;
+        for sep in [";", "\t"] {
+            let text = format!("t{sep}f{sep}P\n0,000{sep}50,002{sep}280,2\n0,020{sep}50,001{sep}280,3\n");
+            let (c, _, checks) = read_str(&text, &o).unwrap();
+            assert_eq!((c.time_s[1], c.frequency_hz[0], c.power_mw[1]), (0.02, 50.002, 280.3));
+            assert!(checks.iter().all(|k| k.check != "header"), "{checks:?}");
+        }
+        let (c, _, checks) =
+            read_str("t,f,P\n(s),(Hz),(kW)\n0,50,1000\n1,50,2000\n", &opts("time=t,frequency=f,power=P", "")).unwrap();
+        assert_eq!(c.power_mw, [1.0, 2.0]);
+        assert!(checks.iter().any(|k| k.detail.contains("`P` in kW (the units row, line 2)")), "{checks:?}");
+    }
+
+    /// Columns nobody maps may share a name or have none (Excel's unnamed columns); a mapped
+    /// name the header holds twice is refused, naming both columns.
+    #[test]
+    fn unmapped_columns_may_repeat_a_name_or_have_none() {
+        let (c, _, _) =
+            read_str("time_s,frequency_hz,power_mw,Q,Q,,\n0,50,1,2,3,4,5\n1,50,1,2,3,4,5\n", &ImportOptions::default())
+                .unwrap();
+        let names: Vec<&str> = c.extra.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, ["Q (column 4)", "Q (column 5)", "column 6", "column 7"]);
+        let e = read_str("time_s,frequency_hz,power_mw,power_mw\n0,50,1,2\n", &ImportOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("column `power_mw` for power appears twice (columns 3 and 4)"), "{e}");
     }
 }
