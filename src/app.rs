@@ -155,6 +155,7 @@ pub fn execute(cmd: Command, progress: &dyn Progress) -> Result<Outcome> {
         Command::Run { suite, out, format } => {
             if let Some(out) = &out {
                 report::write::check_report_target(out, report::SCORES_FILE)?;
+                report::write::check_inputs_outside(out, [suite.as_path()])?;
             }
             let formats = formats(&format);
             // scores.json alone draws no trace: each case keeps only its ends once scored.
@@ -180,6 +181,8 @@ pub fn execute(cmd: Command, progress: &dyn Progress) -> Result<Outcome> {
         Command::Score(args) => {
             if let Some(out) = &args.out {
                 report::write::check_report_target(out, report::SCORES_FILE)?;
+                let inputs = [Some(&args.trace), Some(&args.unit), args.profile.as_ref()];
+                report::write::check_inputs_outside(out, inputs.into_iter().flatten().map(PathBuf::as_path))?;
             }
             let run = runner::score_recording(&score_request(&args)?)?;
             reported(&run, args.out.as_deref(), formats(&args.format))
@@ -415,6 +418,7 @@ fn validate_cmd(a: &crate::cli::ValidateArgs) -> Result<Outcome> {
         stem.chars().map(|c| if c.is_ascii_alphanumeric() || matches!(c, '-' | '_') { c } else { '_' }).collect();
     let out = a.out.clone().unwrap_or_else(|| Path::new("reports").join(format!("validate-{stem}")));
     report::write::check_report_target(&out, validate::VALIDATION_FILE)?;
+    report::write::check_inputs_outside(&out, [a.recording.as_path(), a.unit.as_path()])?;
     let req = validate_request(a)?;
     let v = validate::validate(&req)?;
     let dir = validate::render::write(&v, &out, formats(&a.format))?;

@@ -129,6 +129,7 @@ impl ReportWriter {
     /// each been written by [`ReportWriter::case`] (their traces are not read again), and moves
     /// the folder into place.
     pub fn finish(mut self, run: &SuiteRun) -> Result<PathBuf> {
+        write::check_inputs_outside(self.staged.target(), run.inputs.iter().map(|i| i.path.as_path()))?;
         let formats = self.formats;
         if formats.png || formats.html {
             let sp = plot::SuitePlot::new(run);

@@ -326,6 +326,25 @@ pub fn check_report_target(target: &Path, legacy_marker: &str) -> Result<()> {
     check_replaceable(target, legacy_marker, Depth::Sizes).map(|_| ())
 }
 
+/// Refuses a report folder `target` that holds one of the run's own input files: replacing the
+/// folder would delete the trace being scored (a trace.csv of an earlier report, scored into
+/// that report's folder again).
+pub fn check_inputs_outside<'a>(target: &Path, inputs: impl IntoIterator<Item = &'a Path>) -> Result<()> {
+    let Ok(folder) = fs::canonicalize(target) else { return Ok(()) };
+    for input in inputs {
+        if fs::canonicalize(input).is_ok_and(|p| p.starts_with(&folder)) {
+            return Err(refusal(
+                target,
+                &format!(
+                    "it holds `{}`, which this run reads, and replacing the folder would delete it",
+                    input.display()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Checks, before any work, that a single file can be written at `path` ([`write_file`]'s rule).
 pub fn check_file_target(path: &Path) -> Result<()> {
     file_target(path).map(|_| ())
@@ -514,6 +533,11 @@ impl StagedDir {
     /// Where to write files now.
     pub fn path(&self) -> &Path {
         &self.staging
+    }
+
+    /// The folder the staged one will replace.
+    pub fn target(&self) -> &Path {
+        &self.target
     }
 
     /// Creates a sub-folder of the staging folder.

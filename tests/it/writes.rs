@@ -49,6 +49,48 @@ fn run_into_a_folder_with_a_scores_json_beside_the_users_thesis_keeps_the_thesis
     assert_eq!(leftovers(tmp.path()), Vec::<String>::new());
 }
 
+/// Regression: scoring a report's own trace.csv into that report's folder replaced the folder
+/// and deleted the trace being scored (exit 0, and scores.json named a file that was gone). The
+/// run is refused before any work, the folder stays whole, and a suite whose unit file lives in
+/// the report folder is refused the same way when it finishes.
+#[test]
+fn a_report_folder_that_holds_the_runs_own_input_is_not_replaced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    assert_eq!(run_suite(tmp.path(), &out).end, End::Code(0));
+    let trace = out.join("frades2-fixed-speed/rocof-2hz-1s/trace.csv");
+    assert!(trace.is_file());
+    let before = tree(&out);
+    let o = out.to_str().unwrap();
+    let r = run(tmp.path(), &["score", "--trace", trace.to_str().unwrap(), "--unit", &tp(FIXED), "--out", o]);
+    assert_eq!(r.end, End::Code(2), "{}", r.stderr);
+    assert!(r.stderr.contains("trace.csv`, which this run reads"), "{}", r.stderr);
+    assert_eq!(tree(&out), before);
+    // A suite whose recorded profile replays that trace's frequency: refused when the run has
+    // read it, before the folder is swapped.
+    let profile = tmp.path().join("replay.toml");
+    std::fs::write(
+        &profile,
+        format!(
+            "id = \"replay\"\ntitle = \"t\"\nsource = \"a report's trace\"\nduration_s = 20.0\n\
+             nominal_frequency_hz = 50.0\n[grid]\nkind = \"infinite\"\nrecording = {:?}\n",
+            trace.display().to_string()
+        ),
+    )
+    .unwrap();
+    let suite = tmp.path().join("replay-suite.toml");
+    std::fs::write(
+        &suite,
+        format!("id = \"s\"\ntitle = \"t\"\n[[case]]\nunit = {:?}\nprofiles = [{:?}]\n", tp(FIXED), profile),
+    )
+    .unwrap();
+    let r = run(tmp.path(), &["run", suite.to_str().unwrap(), "--format", "json", "--out", o]);
+    assert_eq!(r.end, End::Code(2), "{}", r.stderr);
+    assert!(r.stderr.contains("trace.csv`, which this run reads"), "{}", r.stderr);
+    assert_eq!(tree(&out), before);
+    assert_eq!(leftovers(tmp.path()), Vec::<String>::new());
+}
+
 #[test]
 fn a_report_is_replaced_whole_but_not_once_a_user_file_is_added_or_a_file_is_edited() {
     let tmp = tempfile::tempdir().unwrap();
