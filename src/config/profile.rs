@@ -654,21 +654,38 @@ fn infinite_problems(g: &InfiniteGrid, duration_s: f64, f0: Option<f64>, c: &mut
     // largest nominal frequency of a unit (the unit's is checked when the case is built).
     let df_max = 0.5 * f0.unwrap_or(b::NOMINAL_FREQUENCY.max);
     let mut finite = true;
+    // Points after the end are one problem, however many (a recording longer than the run).
+    let mut after_end = false;
     for (i, p) in pts.iter().enumerate() {
         if !(p[0].is_finite() && p[1].is_finite()) {
             c.push(format!("grid.deviation_hz[{i}]"), format!("must be finite, got {}", nums(p)));
             finite = false;
         } else if p[0] > end || p[0].abs() > b::DURATION.max {
-            c.push(
-                format!("grid.deviation_hz[{i}]"),
-                format!(
-                    "time {} s is after the end of the run at {} s (first point {} s + duration_s {})",
-                    num(p[0]),
-                    num(end),
-                    num(start),
-                    num(duration_s)
-                ),
-            );
+            if !after_end {
+                let rest = pts[i..].iter().filter(|q| q[0] > end || q[0].abs() > b::DURATION.max).count();
+                let last = pts.iter().map(|q| q[0]).filter(|t| t.is_finite()).fold(p[0], f64::max);
+                c.push(
+                    format!("grid.deviation_hz[{i}]"),
+                    format!(
+                        "time {} s is after the end of the run at {} s (first point {} s + duration_s {}){}",
+                        num(p[0]),
+                        num(end),
+                        num(start),
+                        num(duration_s),
+                        if rest > 1 {
+                            format!(
+                                ", and {} more points are, to {} s: a duration_s of {} s covers them all",
+                                rest - 1,
+                                num(last),
+                                num(last - start)
+                            )
+                        } else {
+                            String::new()
+                        }
+                    ),
+                );
+            }
+            after_end = true;
             finite = false;
         } else if p[1].abs() >= df_max {
             c.push(

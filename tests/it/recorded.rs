@@ -147,7 +147,7 @@ fn run_and_score_and_sweep_take_a_recorded_profile() {
 fn broken_recorded_profiles_are_refused_with_key_and_reason() {
     let (t, f) = dip(50.0, 0.0);
     let flat: Vec<f64> = vec![50.0; t.len()];
-    let cases: [(&str, String, &str); 7] = [
+    let cases: [(&str, String, &str); 8] = [
         (
             "both",
             format!("{}deviation_hz = [[0.0, 0.0], [1.0, 0.0]]\n", recorded("")),
@@ -167,6 +167,14 @@ fn broken_recorded_profiles_are_refused_with_key_and_reason() {
         ),
         ("no column", recorded("").replace("frequency=f_mhz", "frequency=f"), "no column `f` for frequency"),
         (
+            // Regression: one problem per sample after the end (2 500 lines for a 60-s record
+            // at 50/s against a 10-s duration).
+            "longer than the run",
+            recorded("").replace("duration_s = 60.0", "duration_s = 10.0"),
+            "time 10.02 s is after the end of the run at 10 s (first point 0 s + duration_s 10), and 2499 more \
+             points are, to 60 s: a duration_s of 60 s covers them all",
+        ),
+        (
             "columns alone",
             format!("{RECORDED}deviation_hz = [[0.0, 0.0], [1.0, 0.0]]\ncolumns = \"time=t\"\n"),
             "`columns` maps the columns of a `recording`",
@@ -184,6 +192,7 @@ fn broken_recorded_profiles_are_refused_with_key_and_reason() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{what}: {err}");
         assert!(err.contains(message) && err.contains("recorded.toml"), "{what}: `{message}` not in {err}");
+        assert!(err.lines().count() <= 4, "{what}: one problem, not one per sample: {err}");
         assert!(!files.path().join("t.csv").exists(), "{what}: no trace written");
     }
     // A recording without an event may be simulated, but has nothing to score.
