@@ -351,6 +351,48 @@ fn merge_short_segments(
     }
 }
 
+/// Most knots fitted together. A continuous piecewise-linear fit costs (samples × knots²) per
+/// trial position and refining takes (knots × positions) trials, so a forced oscillation whose
+/// every half-cycle crosses the threshold (one cluster of hundreds of knots) took 20 minutes for
+/// two minutes of record. Longer clusters are fitted in groups of this many knots, each sharing
+/// its first knot with the previous group's last, over the samples between the midpoints to the
+/// neighbouring knots: the cost grows with the record's length, not with its cube.
+pub const MAX_KNOTS_PER_FIT: usize = 16;
+
+/// The knot groups of the clusters, each with the span of time it is fitted over: a cluster's
+/// knots with its fit margin (cut at the midpoint to the next cluster), or, for a cluster of
+/// more than [`MAX_KNOTS_PER_FIT`] knots, groups of that many.
+fn fit_groups(t: &[f64], clusters: &[Vec<usize>], margin: f64) -> Vec<(Vec<usize>, f64, f64)> {
+    let mut groups = Vec::new();
+    for (ci, cluster) in clusters.iter().enumerate() {
+        let first = cluster[0];
+        let last = *cluster.last().expect("non-empty");
+        let mut lo_t = t[first] - margin;
+        let mut hi_t = t[last] + margin;
+        if ci > 0 {
+            lo_t = lo_t.max(0.5 * (t[*clusters[ci - 1].last().expect("non-empty")] + t[first]));
+        }
+        if let Some(next) = clusters.get(ci + 1) {
+            hi_t = hi_t.min(0.5 * (t[last] + t[next[0]]));
+        }
+        if cluster.len() <= MAX_KNOTS_PER_FIT {
+            groups.push((cluster.clone(), lo_t, hi_t));
+            continue;
+        }
+        // Groups overlap by one knot: the segment that starts at a group's last knot is the
+        // next group's first.
+        let mut a = 0;
+        while a + 1 < cluster.len() {
+            let b = (a + MAX_KNOTS_PER_FIT - 1).min(cluster.len() - 1);
+            let from = if a == 0 { lo_t } else { 0.5 * (t[cluster[a - 1]] + t[cluster[a]]) };
+            let to = if b + 1 == cluster.len() { hi_t } else { 0.5 * (t[cluster[b]] + t[cluster[b + 1]]) };
+            groups.push((cluster[a..=b].to_vec(), from, to));
+            a = b;
+        }
+    }
+    groups
+}
+
 /// The largest-magnitude value of a sliding RoCoF over samples `a..=b`.
 fn extreme(r: &[Option<f64>], a: usize, b: usize) -> Option<f64> {
     r[a..=b].iter().flatten().copied().max_by(|x, y| x.abs().total_cmp(&y.abs()))
@@ -443,17 +485,7 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
     }
     let mut windows = Vec::new();
     let mut events = Vec::new();
-    for (ci, cluster) in clusters.iter().enumerate() {
-        let first = cluster[0];
-        let last = *cluster.last().expect("non-empty");
-        let mut lo_t = t[first] - margin;
-        let mut hi_t = t[last] + margin;
-        if ci > 0 {
-            lo_t = lo_t.max(0.5 * (t[*clusters[ci - 1].last().expect("non-empty")] + t[first]));
-        }
-        if let Some(next) = clusters.get(ci + 1) {
-            hi_t = hi_t.min(0.5 * (t[last] + t[next[0]]));
-        }
+    for (cluster, lo_t, hi_t) in fit_groups(t, &clusters, margin) {
         let lo = t.partition_point(|&x| x < lo_t);
         let hi = t.partition_point(|&x| x <= hi_t);
         if hi - lo < cluster.len() + 3 {
@@ -638,5 +670,58 @@ mod tests {
         assert!(!significant(0.146, 8, 0.14, 0.005));
         assert!(significant(0.102, 35, 0.68, 0.005));
         assert!(significant(0.1, 3, 0.04, 0.0), "no noise: every slope");
+    }
+
+    /// A minute of triangle wave (±0.5 Hz/s ramps of 1 s, no hold between them) at 50 samples/s:
+    /// one cluster of 121 knots, fitted in groups of [`MAX_KNOTS_PER_FIT`]. Every ramp is a
+    /// window on its own samples with its slope, the groups' seams included (on 269c58e the
+    /// whole cluster was one fit: twenty minutes for two minutes of such a record).
+    #[test]
+    fn a_long_oscillation_is_fitted_in_groups_and_every_ramp_is_found() {
+        const RAMPS: f64 = 60.0;
+        let t: Vec<f64> = (0..=3300).map(|i| f64::from(i) / 50.0).collect();
+        let tri = |x: f64| {
+            let k = x.floor();
+            let up = (k as i64) % 2 == 0;
+            let frac = x - k;
+            if up {
+                0.5 * frac
+            } else {
+                0.5 * (1.0 - frac)
+            }
+        };
+        // 2 s quiet, then 60 one-second ramps, then 4 s quiet.
+        let f: Vec<f64> = t.iter().map(|&x| 50.0 - tri((x - 2.0).clamp(0.0, RAMPS))).collect();
+        let tr = Trace::new(t, f, vec![100.0; 3301]).unwrap();
+        let (w, ev) = detect_events(&tr, &DetectOptions::new(50.0));
+        assert_eq!(w.len(), RAMPS as usize, "{w:?}");
+        for (k, (w, e)) in w.iter().zip(&ev).enumerate() {
+            let start = 2.0 + k as f64;
+            assert!((w.start_s - start).abs() <= 0.02 && (w.end_s - start - 1.0).abs() <= 0.02, "ramp {k}: {w:?}");
+            let want = if k % 2 == 0 { -0.5 } else { 0.5 };
+            assert!((e.rocof_fit_hz_per_s - want).abs() < 1e-4, "ramp {k}: {e:?}");
+        }
+    }
+
+    /// The groups of a long cluster hold at most [`MAX_KNOTS_PER_FIT`] knots, each sharing its
+    /// first knot with the previous group's last (so every segment between two knots is in one
+    /// group), and meet at the midpoint between neighbouring knots; a short cluster is one group
+    /// over its margin.
+    #[test]
+    fn a_long_cluster_is_fitted_in_overlapping_groups() {
+        let t: Vec<f64> = (0..=1000).map(f64::from).collect();
+        let cluster: Vec<usize> = (10..=130).collect();
+        let groups = fit_groups(&t, &[cluster.clone(), vec![500, 510]], 5.0);
+        assert!(groups.iter().all(|g| g.0.len() <= MAX_KNOTS_PER_FIT), "{groups:?}");
+        let long: Vec<_> = groups.iter().filter(|g| g.0[0] < 500).collect();
+        assert_eq!(long.len(), 8);
+        for pair in long.windows(2) {
+            assert_eq!(pair[0].0.last(), pair[1].0.first());
+            assert_eq!(pair[0].2, pair[1].1 + 1.0, "the seams: {pair:?}");
+        }
+        let covered: std::collections::BTreeSet<usize> = long.iter().flat_map(|g| g.0.iter().copied()).collect();
+        assert_eq!(covered.into_iter().collect::<Vec<_>>(), cluster);
+        assert_eq!((long[0].1, long[7].2), (5.0, 135.0));
+        assert_eq!(groups.last().unwrap(), &(vec![500, 510], 495.0, 515.0));
     }
 }
