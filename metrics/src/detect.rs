@@ -351,6 +351,34 @@ fn merge_short_segments(
     }
 }
 
+/// Whether the last segment between knots of a fit that reaches the record's end is a ramp that
+/// runs into that end: the fit without its last knot, the segment then running to the last
+/// sample with the same sign, explains the samples as well (its residual at most 9 σ² of the
+/// noise larger, a 3-σ change on the one degree of freedom the knot adds). Then the slopes of
+/// that fit, the last segment's last; otherwise `None`. A ramp that ends before the record
+/// does, with a hold after it, needs its knot and keeps it.
+fn runs_into_the_end(
+    t: &[f64],
+    y: &[f64],
+    lo: usize,
+    knots: &[usize],
+    sse: f64,
+    slopes: &[f64],
+    sigma: f64,
+) -> Option<Vec<f64>> {
+    let (&last, rest) = knots.split_last()?;
+    if rest.is_empty() {
+        return None;
+    }
+    let hi = t.len();
+    let (sse_without, slopes_without) = hinge_fit(t, y, lo, hi, rest)?;
+    let before = slopes[knots.len() - 1];
+    let after = *slopes_without.last()?;
+    let floor = 1e-12 * (hi - lo) as f64;
+    let same = before.signum() == after.signum() && sse_without - sse <= 9.0 * sigma * sigma + floor;
+    (same && last + 1 < hi).then_some(slopes_without)
+}
+
 /// Most knots fitted together. A continuous piecewise-linear fit costs (samples × knots²) per
 /// trial position and refining takes (knots × positions) trials, so a forced oscillation whose
 /// every half-cycle crosses the threshold (one cluster of hundreds of knots) took 20 minutes for
@@ -501,7 +529,16 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
         let mut reach = reach;
         refine_knots(t, f, lo, hi, &mut ks, &reach);
         merge_short_segments(t, f, lo, hi, &mut ks, &mut reach, short);
-        let Some((_, slopes)) = hinge_fit(t, f, lo, hi, &ks) else { continue };
+        let Some((sse, mut slopes)) = hinge_fit(t, f, lo, hi, &ks) else { continue };
+        if hi == n {
+            if let Some(tail) = runs_into_the_end(t, f, lo, &ks, sse, &slopes, sigma) {
+                // The ramp's last knot is where the fit happened to cut it: it runs on to the
+                // record's last sample (a knot there has no samples after it to fit).
+                ks.pop();
+                ks.push(n - 1);
+                slopes = tail;
+            }
+        }
         for (j, pair) in ks.windows(2).enumerate() {
             let slope = slopes[j + 1];
             if slope.abs() < thr {
@@ -723,5 +760,27 @@ mod tests {
         assert_eq!(covered.into_iter().collect::<Vec<_>>(), cluster);
         assert_eq!((long[0].1, long[7].2), (5.0, 135.0));
         assert_eq!(groups.last().unwrap(), &(vec![500, 510], 495.0, 515.0));
+    }
+
+    /// A ramp that runs into the record's end (a recorder stopped, `--span` cut it) is a window
+    /// to the last sample, with and without noise (on 269c58e: the window ended 0.18–0.38 s early,
+    /// where the fit happened to put its knot, and a unit with a 0.1 s lag read 0.70 for 0.80);
+    /// a ramp followed by a 0.3 s hold before the end keeps its own end.
+    #[test]
+    fn a_ramp_into_the_end_of_the_record_is_a_window_to_its_last_sample() {
+        for (hold_s, noise) in [(0.0, 0.0), (0.0, 0.002), (0.3, 0.0), (0.3, 0.002)] {
+            let mut g = Noise(5);
+            let end: f64 = 20.0 + hold_s;
+            let n = (end * 50.0).round() as usize;
+            let t: Vec<f64> = (0..=n).map(|i| i as f64 / 50.0).collect();
+            let f: Vec<f64> = t.iter().map(|&x| 50.0 - 0.5 * (x - 19.0).clamp(0.0, 1.0) + noise * g.gauss()).collect();
+            let tr = Trace::new(t, f, vec![100.0; n + 1]).unwrap();
+            let (w, _) = detect_events(&tr, &DetectOptions::new(50.0));
+            assert_eq!(w.len(), 1, "hold {hold_s} noise {noise}: {w:?}");
+            assert!(
+                (w[0].start_s - 19.0).abs() <= 0.02 && (w[0].end_s - 20.0).abs() <= 0.02,
+                "hold {hold_s} noise {noise}: {w:?}"
+            );
+        }
     }
 }
