@@ -379,6 +379,37 @@ fn runs_into_the_end(
     (same && last + 1 < hi).then_some(slopes_without)
 }
 
+/// The rough edges of the ramps in `signed` (sample, 250 ms RoCoF of the run's sign): the span
+/// above half its peak, then the same in what is left on either side beyond that span's
+/// shoulders, where that holds a ramp of its own: at least the short RoCoF window `short` of
+/// samples at or above the threshold `thr`.
+fn rough_edges(t: &[f64], signed: &[(usize, f64)], thr: f64, short: f64, edges: &mut Vec<(usize, usize)>) {
+    let peak = signed.iter().map(|&(_, r)| r).fold(0.0, f64::max);
+    if !(peak > 0.0) {
+        return;
+    }
+    let Some(s) = signed.iter().position(|&(_, r)| r >= 0.5 * peak) else { return };
+    let e = signed.iter().rposition(|&(_, r)| r >= 0.5 * peak).unwrap_or(s);
+    if signed[e].0 <= signed[s].0 {
+        return;
+    }
+    edges.push((signed[s].0, signed[e].0));
+    // A side holds a ramp when its samples at or above the threshold span the short window.
+    let ramp_in = |side: &[(usize, f64)]| {
+        let above: Vec<usize> = side.iter().filter(|&&(_, r)| r >= thr).map(|&(i, _)| i).collect();
+        matches!((above.first(), above.last()), (Some(&a), Some(&b)) if t[b] - t[a] >= short)
+    };
+    // The main ramp's own shoulders (the sliding window's reach, half of it on either side) are
+    // not a ramp of their own.
+    let left = signed.partition_point(|&(i, _)| t[i] < t[signed[s].0] - 0.5 * short);
+    let right = signed.partition_point(|&(i, _)| t[i] <= t[signed[e].0] + 0.5 * short);
+    for side in [&signed[..left], &signed[right..]] {
+        if ramp_in(side) {
+            rough_edges(t, side, thr, short, edges);
+        }
+    }
+}
+
 /// Most knots fitted together. A continuous piecewise-linear fit costs (samples × knots²) per
 /// trial position and refining takes (knots × positions) trials, so a forced oscillation whose
 /// every half-cycle crosses the threshold (one cluster of hundreds of knots) took 20 minutes for
@@ -478,19 +509,19 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
     let runs = threshold_runs(&r500, thr);
     // A fitted slope this many standard deviations of the recorder's noise is a ramp.
     let sigma = noise_sigma(f);
-    // Rough edges: where the 250 ms RoCoF, of the run's sign, is above half its peak.
+    // Rough edges: where the 250 ms RoCoF, of the run's sign, is above half its peak; and, in
+    // what is left of the run on either side, the ramps of their own (a slower ramp before or
+    // after a steep one, a second drop after a plateau).
     let mut edges: Vec<(usize, usize)> = Vec::new();
     for &(a, b, sign) in &runs {
         let from = t.partition_point(|&x| x < t[a] - short);
         let to = t.partition_point(|&x| x <= t[b] + short).saturating_sub(1);
-        let signed: Vec<(usize, f64)> =
-            (from..=to).filter_map(|i| r250[i].map(|r| (i, r * sign))).filter(|&(_, r)| r > 0.0).collect();
-        let peak = signed.iter().map(|&(_, r)| r).fold(0.0, f64::max);
-        let above: Vec<usize> = signed.iter().filter(|&&(_, r)| r >= 0.5 * peak).map(|&(i, _)| i).collect();
-        edges.push(match (above.first(), above.last()) {
-            (Some(&s), Some(&e)) if e > s => (s, e),
-            _ => (a, b.max(a + 1).min(n - 1)),
-        });
+        let signed: Vec<(usize, f64)> = (from..=to).filter_map(|i| r250[i].map(|r| (i, r * sign))).collect();
+        let before = edges.len();
+        rough_edges(t, &signed, thr, short, &mut edges);
+        if edges.len() == before {
+            edges.push((a, b.max(a + 1).min(n - 1)));
+        }
     }
     edges.sort_unstable();
     // Clusters of ramps fitted together: those whose fit margins overlap. Within a cluster,
@@ -780,6 +811,42 @@ mod tests {
             assert!(
                 (w[0].start_s - 19.0).abs() <= 0.02 && (w[0].end_s - 20.0).abs() <= 0.02,
                 "hold {hold_s} noise {noise}: {w:?}"
+            );
+        }
+    }
+
+    /// Two ramps of one sign, one at half the other's slope or less: each is a window with its
+    /// own slope, with a plateau between them or none, the slow one first or last (on 269c58e the
+    /// slower ramp was dropped: only the span above half the steeper one's peak was a ramp, and
+    /// a plateau's 0.3 s then read −0.42 Hz/s inside a window).
+    #[test]
+    fn a_slower_ramp_beside_a_steeper_one_is_a_window_of_its_own() {
+        // (first slope, its length, plateau, second slope, its length)
+        for (r1, l1, gap, r2, l2) in [
+            (-0.5, 1.0, 0.3, -1.0, 1.0),
+            (-0.5, 1.0, 0.0, -1.0, 1.0),
+            (-1.0, 1.0, 0.0, -0.4, 2.0),
+            (-0.3, 2.0, 0.0, -1.0, 1.0),
+        ] {
+            let t: Vec<f64> = (0..=600).map(|i| f64::from(i) / 50.0).collect();
+            let f: Vec<f64> = t
+                .iter()
+                .map(|&x| {
+                    let a = (x - 5.0).clamp(0.0, l1);
+                    let b = (x - 5.0 - l1 - gap).clamp(0.0, l2);
+                    50.0 + r1 * a + r2 * b
+                })
+                .collect();
+            let tr = Trace::new(t, f, vec![100.0; 601]).unwrap();
+            let (w, ev) = detect_events(&tr, &DetectOptions::new(50.0));
+            let case = format!("{r1} for {l1} s, {gap} s, {r2} for {l2} s: {w:?}");
+            assert_eq!(w.len(), 2, "{case}");
+            let second = 5.0 + l1 + gap;
+            assert!((w[0].start_s - 5.0).abs() <= 0.02 && (w[0].end_s - 5.0 - l1).abs() <= 0.02, "{case}");
+            assert!((w[1].start_s - second).abs() <= 0.02 && (w[1].end_s - second - l2).abs() <= 0.02, "{case}");
+            assert!(
+                (ev[0].rocof_fit_hz_per_s - r1).abs() < 1e-3 && (ev[1].rocof_fit_hz_per_s - r2).abs() < 1e-3,
+                "{case}"
             );
         }
     }
