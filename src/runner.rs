@@ -171,6 +171,10 @@ pub fn score_trace(
     if windows.is_empty() {
         return Err(BaselineError::NoWindows);
     }
+    // A window outside the trace is a clock that does not match, not a window without RoCoF.
+    if let Some(e) = inertia_metrics::window::outside(trace, windows) {
+        return Err(e);
+    }
     let min_rocof = thresholds.min_rocof_for(unit.nominal_frequency_hz);
     let (scored, not_scored) = screen(trace, windows, min_rocof);
     if scored.is_empty() {
@@ -728,11 +732,18 @@ fn recording_windows(
     let det = DetectOptions { nominal_frequency_hz: f0, min_rocof_pu_per_s: pu };
     let (w, ev) = detect_events(trace, &det);
     if w.is_empty() {
+        // A clock in milliseconds read as seconds makes every event a thousand times slower.
+        let step = trace.median_step_s();
+        let hint = if step >= 10.0 {
+            format!(" (the samples are {} s apart: a time column in milliseconds needs --units time=ms)", num(step))
+        } else {
+            String::new()
+        };
         return Err(Error::Scoring {
             context: format!("`{}`", req.trace_path.display()),
             message: format!(
-                "no RoCoF event of at least {:.4} Hz/s ({pu} pu/s) in the frequency; give the test's --profile or \
-                 a lower --min-rocof-pu",
+                "no RoCoF event of at least {:.4} Hz/s ({pu} pu/s) in the frequency{hint}; give the test's \
+                 --profile or a lower --min-rocof-pu",
                 pu * f0
             ),
         });

@@ -240,6 +240,7 @@ pub enum BaselineError {
     WindowOutsideTrace {
         start_s: f64,
         end_s: f64,
+        trace_start_s: f64,
         trace_end_s: f64,
     },
 }
@@ -261,14 +262,34 @@ impl std::fmt::Display for BaselineError {
                  onset window before the event's onset at {onset_s} s, from {needed_from_s} s to {needed_to_s} s; \
                  the trace starts at {trace_start_s} s with {samples} samples there"
             ),
-            Self::WindowOutsideTrace { start_s, end_s, trace_end_s } => {
-                write!(f, "window [{start_s}, {end_s}] s reaches past the end of the trace at {trace_end_s} s")
+            Self::WindowOutsideTrace { start_s, end_s, trace_start_s, trace_end_s } => {
+                if end_s > trace_end_s {
+                    write!(f, "window [{start_s}, {end_s}] s reaches past the end of the trace at {trace_end_s} s")
+                } else {
+                    write!(
+                        f,
+                        "window [{start_s}, {end_s}] s starts before the trace, which runs from {trace_start_s} s to \
+                         {trace_end_s} s: is the trace on the profile's clock?"
+                    )
+                }
             }
         }
     }
 }
 
 impl std::error::Error for BaselineError {}
+
+/// The first window that reaches past the trace's end or starts before its start (a trace that
+/// is not on the profile's clock), as the error that names both spans.
+pub fn outside(trace: &Trace, windows: &[Window]) -> Option<BaselineError> {
+    let (t0, t1) = trace.span_s();
+    windows.iter().find(|w| w.end_s > t1 + 1e-9 || w.start_s < t0 - 1e-9).map(|w| BaselineError::WindowOutsideTrace {
+        start_s: w.start_s,
+        end_s: w.end_s,
+        trace_start_s: t0,
+        trace_end_s: t1,
+    })
+}
 
 /// The pre-event reference: the mean over the [`PRE_EVENT_S`] (at least two sample periods;
 /// shortened to what the trace holds, if at least two samples) that end one onset window
@@ -281,11 +302,9 @@ pub fn baseline(trace: &Trace, windows: &[Window]) -> Result<Baseline, BaselineE
     let Some(first) = windows.iter().copied().min_by(|a, b| a.start_s.total_cmp(&b.start_s)) else {
         return Err(BaselineError::NoWindows);
     };
-    let (t0, t1) = trace.span_s();
-    for w in windows {
-        if w.end_s > t1 + 1e-9 {
-            return Err(BaselineError::WindowOutsideTrace { start_s: w.start_s, end_s: w.end_s, trace_end_s: t1 });
-        }
+    let (t0, _) = trace.span_s();
+    if let Some(e) = outside(trace, windows) {
+        return Err(e);
     }
     let t = trace.time_s();
     let rocof = window_rocof(trace, &first).unwrap_or(0.0);

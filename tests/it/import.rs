@@ -522,6 +522,43 @@ fn csv_time_stamps_and_a_units_row_score_like_seconds() {
     assert!(detail("units").contains("`Active power` in kW (the units row, line 2)"), "{checks:?}");
 }
 
+/// A trace and a profile on different clocks, and a clock in milliseconds read as seconds: the
+/// messages say so (on 269c58e: "none of the 2 windows reaches 0.1 Hz/s … lower min_rocof",
+/// and a bare "no RoCoF event").
+#[test]
+fn a_clock_that_does_not_match_is_named_as_such() {
+    let dir = tempdir();
+    let unit = vs_unit(dir.path());
+    let mut s = synthetic(50.0, false, 1);
+    let u = unit.to_str().unwrap();
+    let ramp = crate::common::bundled("profiles/rocof-2hz-1s.toml");
+    for x in &mut s.t {
+        *x += 10.0;
+    }
+    let late = dir.path().join("late.csv");
+    write_csv(&late, &s);
+    let (code, _, err, _) = score(
+        &["--trace", late.to_str().unwrap(), "--unit", u, "--profile", ramp.to_str().unwrap()],
+        &dir.path().join("a"),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("starts before the trace, which runs from 10 s to 16 s: is the trace on the profile's clock?"),
+        "{err}"
+    );
+    for x in &mut s.t {
+        *x = (*x - 10.0) * 1000.0;
+    }
+    let ms = dir.path().join("ms.csv");
+    write_csv(&ms, &s);
+    let (code, _, err, _) = score(&["--trace", ms.to_str().unwrap(), "--unit", u], &dir.path().join("b"));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("the samples are 20 s apart: a time column in milliseconds needs --units time=ms"), "{err}");
+    let (code, out, err, _) =
+        score(&["--trace", ms.to_str().unwrap(), "--unit", u, "--units", "time=ms"], &dir.path().join("c"));
+    assert!(code < 2, "{out}{err}");
+}
+
 /// A blackout's record: the event, then the collapse (the frequency falls to 0 Hz as the bus
 /// dies). The whole record is refused, naming the first dead line; `--span :6` scores the event
 /// as the record without the collapse, and says what it kept. An empty or inverted span is a
