@@ -380,9 +380,9 @@ fn runs_into_the_end(
 }
 
 /// The rough edges of the ramps in `signed` (sample, 250 ms RoCoF of the run's sign): the span
-/// above half its peak, then the same in what is left on either side beyond that span's
-/// shoulders, where that holds a ramp of its own: at least the short RoCoF window `short` of
-/// samples at or above the threshold `thr`.
+/// above half its peak, then the same beyond a gap on either side (the RoCoF below the
+/// threshold `thr` between that span's shoulders and the side's ramp), where that holds a ramp
+/// of its own: at least the short RoCoF window `short` of samples at or above the threshold.
 fn rough_edges(t: &[f64], signed: &[(usize, f64)], thr: f64, short: f64, edges: &mut Vec<(usize, usize)>) {
     let peak = signed.iter().map(|&(_, r)| r).fold(0.0, f64::max);
     if !(peak > 0.0) {
@@ -394,17 +394,21 @@ fn rough_edges(t: &[f64], signed: &[(usize, f64)], thr: f64, short: f64, edges: 
         return;
     }
     edges.push((signed[s].0, signed[e].0));
-    // A side holds a ramp when its samples at or above the threshold span the short window.
+    // Beyond the span's shoulders (half the window on either side), a side holds a ramp of its
+    // own when a gap, the RoCoF below the threshold, separates it from the span (a plateau
+    // between two drops) and at least the short window of its samples is above the threshold. A
+    // RoCoF that only decays from the peak (a dip towards its nadir) is one ramp.
     let ramp_in = |side: &[(usize, f64)]| {
         let above: Vec<usize> = side.iter().filter(|&&(_, r)| r >= thr).map(|&(i, _)| i).collect();
         matches!((above.first(), above.last()), (Some(&a), Some(&b)) if t[b] - t[a] >= short)
     };
-    // The main ramp's own shoulders (the sliding window's reach, half of it on either side) are
-    // not a ramp of their own.
     let left = signed.partition_point(|&(i, _)| t[i] < t[signed[s].0] - 0.5 * short);
     let right = signed.partition_point(|&(i, _)| t[i] <= t[signed[e].0] + 0.5 * short);
-    for side in [&signed[..left], &signed[right..]] {
-        if ramp_in(side) {
+    let (before, after) = (&signed[..left], &signed[right..]);
+    let gap_before = before.iter().rposition(|&(_, r)| r >= thr).is_some_and(|j| j + 1 < before.len());
+    let gap_after = after.iter().position(|&(_, r)| r >= thr).is_some_and(|j| j > 0);
+    for (side, gap) in [(before, gap_before), (after, gap_after)] {
+        if gap && ramp_in(side) {
             rough_edges(t, side, thr, short, edges);
         }
     }
@@ -513,9 +517,13 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
     // what is left of the run on either side, the ramps of their own (a slower ramp before or
     // after a steep one, a second drop after a plateau).
     let mut edges: Vec<(usize, usize)> = Vec::new();
-    for &(a, b, sign) in &runs {
-        let from = t.partition_point(|&x| x < t[a] - short);
-        let to = t.partition_point(|&x| x <= t[b] + short).saturating_sub(1);
+    for (k, &(a, b, sign)) in runs.iter().enumerate() {
+        // Half a window's reach beyond the run, but not into a neighbouring run (whose shoulder
+        // would pass for a ramp of this one).
+        let prev_end = k.checked_sub(1).map_or(0, |j| runs[j].1 + 1);
+        let next_start = runs.get(k + 1).map_or(n - 1, |r| r.0.saturating_sub(1));
+        let from = t.partition_point(|&x| x < t[a] - short).max(prev_end).min(a);
+        let to = t.partition_point(|&x| x <= t[b] + short).saturating_sub(1).min(next_start).max(b);
         let signed: Vec<(usize, f64)> = (from..=to).filter_map(|i| r250[i].map(|r| (i, r * sign))).collect();
         let before = edges.len();
         rough_edges(t, &signed, thr, short, &mut edges);
@@ -815,19 +823,16 @@ mod tests {
         }
     }
 
-    /// Two ramps of one sign, one at half the other's slope or less: each is a window with its
-    /// own slope, with a plateau between them or none, the slow one first or last (on 269c58e the
-    /// slower ramp was dropped: only the span above half the steeper one's peak was a ramp, and
-    /// a plateau's 0.3 s then read −0.42 Hz/s inside a window).
+    /// Two ramps of one sign with a plateau between them, one at half the other's slope or less:
+    /// each is a window with its own slope, the slow one first or last (on 269c58e the slower
+    /// ramp was dropped, and the plateau's 0.3 s read −0.42 Hz/s inside one window). A RoCoF that
+    /// only falls from its peak, without a gap, stays one ramp (a dip towards its nadir).
     #[test]
-    fn a_slower_ramp_beside_a_steeper_one_is_a_window_of_its_own() {
+    fn a_slower_ramp_beyond_a_plateau_is_a_window_of_its_own() {
         // (first slope, its length, plateau, second slope, its length)
-        for (r1, l1, gap, r2, l2) in [
-            (-0.5, 1.0, 0.3, -1.0, 1.0),
-            (-0.5, 1.0, 0.0, -1.0, 1.0),
-            (-1.0, 1.0, 0.0, -0.4, 2.0),
-            (-0.3, 2.0, 0.0, -1.0, 1.0),
-        ] {
+        for (r1, l1, gap, r2, l2) in
+            [(-0.5, 1.0, 0.3, -1.0, 1.0), (-1.0, 1.0, 0.4, -0.4, 2.0), (-0.3, 2.0, 0.5, -1.0, 1.0)]
+        {
             let t: Vec<f64> = (0..=600).map(|i| f64::from(i) / 50.0).collect();
             let f: Vec<f64> = t
                 .iter()
@@ -849,5 +854,10 @@ mod tests {
                 "{case}"
             );
         }
+        // −1 Hz/s decaying with τ = 1 s: one window, from the start.
+        let t: Vec<f64> = (0..=600).map(|i| f64::from(i) / 50.0).collect();
+        let f: Vec<f64> = t.iter().map(|&x| 50.0 - (1.0 - (-(x - 2.0).max(0.0)).exp())).collect();
+        let (w, _) = detect_events(&Trace::new(t, f, vec![100.0; 601]).unwrap(), &DetectOptions::new(50.0));
+        assert!(w.len() == 1 && (w[0].start_s - 2.0).abs() <= 0.021, "{w:?}");
     }
 }

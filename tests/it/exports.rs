@@ -520,7 +520,7 @@ fn the_readme_worked_example_runs_as_written() {
     assert_eq!(o.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
     assert!(
         stdout.contains(
-            "frades2-fixed-speed/dynawo-export [20.9–22.2 s]    -0.974      59.90      61.56   0.973    7.69"
+            "frades2-fixed-speed/dynawo-export [21.0–22.2 s]    -0.975      59.97      61.62   0.973    7.69"
         ),
         "{stdout}"
     );
@@ -533,6 +533,6 @@ fn the_readme_worked_example_runs_as_written() {
     let o = bin().arg("run").arg(ex.join("suite.toml")).arg("--out").arg(files.path().join("run")).output().unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
-    let line = "frades2-fixed-speed/recorded-event [21.0–22.2 s]    -0.975      59.24      61.62   0.961    7.59";
+    let line = "frades2-fixed-speed/recorded-event [21.0–22.2 s]    -0.975      59.61      61.62   0.967    7.64";
     assert!(stdout.contains(line) && readme.contains(line), "{stdout}");
 }
