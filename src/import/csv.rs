@@ -88,6 +88,9 @@ fn time_cell(
         (_, Some((l, f))) => {
             Err(format!("`{cell}` is not a time stamp like line {l}'s (`{}`)", timestamp::describe(&f)))
         }
+        (_, None) if lines_before == 0 && !decimal_comma && number(cell, true).is_some() => {
+            Err(format!("`{cell}` is not a number (for a decimal comma use --decimal-comma)"))
+        }
         (_, None) if lines_before == 0 => Err(format!(
             "`{cell}` is neither a number (seconds, or --units time=ms|us|min) nor a time stamp ({})",
             timestamp::FORMS
@@ -119,6 +122,7 @@ fn read_units_row(
     mapped: &[Option<usize>; 5],
     headers: &[String],
     decimal_comma: bool,
+    given: [Option<Unit>; 5],
 ) -> Result<Option<[Option<Unit>; 5]>> {
     let cell = |c: usize| unit_cell(rec.get(c).unwrap_or(""));
     let data = mapped
@@ -133,7 +137,10 @@ fn read_units_row(
     for (k, c) in mapped.iter().enumerate() {
         let Some(c) = *c else { continue };
         let text = cell(c);
-        if text.is_empty() {
+        // A column --units covers takes its unit from there; over the time column any text that
+        // is not a time unit is a label (`UTC` over time stamps).
+        let time_label = k == 0 && Unit::parse(Quantity::Time, text).is_none();
+        if text.is_empty() || given[k].is_some() || time_label {
             continue;
         }
         let q = QUANTITIES[k];
@@ -158,6 +165,12 @@ fn read_units_row(
 const QUANTITIES: [Quantity; 5] =
     [Quantity::Time, Quantity::Frequency, Quantity::Power, Quantity::Speed, Quantity::Power];
 
+/// The units `--units` gives the mapped columns (time, frequency, power, speed, mechanical power).
+fn given_units(opts: &ImportOptions) -> [Option<Unit>; 5] {
+    let u = &opts.units;
+    [u.time, u.frequency, u.power, u.speed, u.power]
+}
+
 /// Each mapped column's unit: --units, else the units row, else the header's `[unit]`, else the
 /// default (s, Hz, MW, rpm). A check lists those read from the file.
 fn column_units(
@@ -167,7 +180,7 @@ fn column_units(
     units_row: Option<&(usize, [Option<Unit>; 5])>,
     checks: &mut Vec<QualityCheck>,
 ) -> [Unit; 5] {
-    let given = [opts.units.time, opts.units.frequency, opts.units.power, opts.units.speed, opts.units.power];
+    let given = given_units(opts);
     let mut unit_of = [Unit::S, Unit::Hz, Unit::MW, Unit::Rpm, Unit::MW];
     let mut from_file = Vec::new();
     for k in 0..5 {
@@ -241,11 +254,13 @@ struct Layout {
 /// a unit, and one not empty (PowerFactory's export names the object in the first row and the
 /// variable with its unit in the second: `All calculations,Gen 1` over `Time in s,Active Power
 /// in MW`).
-fn is_second_header(rec: &::csv::StringRecord, decimal_comma: bool) -> bool {
+fn is_second_header(rec: &::csv::StringRecord) -> bool {
     let quantities = [Quantity::Time, Quantity::Frequency, Quantity::Power, Quantity::Speed];
     rec.iter().any(|c| !c.is_empty())
         && rec.iter().all(|c| {
-            number(c, decimal_comma).is_none()
+            // A number in decimal commas is data even without --decimal-comma (whose hint the
+            // cell's message then gives).
+            number(c, true).is_none()
                 && timestamp::parse(c).is_none()
                 && quantities.iter().all(|&q| Unit::parse(q, unit_cell(c)).is_none())
         })
@@ -462,7 +477,7 @@ pub fn read_bytes(
     let first = records.next().transpose().map_err(record_error)?.unwrap_or_default();
     // The row under the header: a second header row, or the first data row.
     let mut pending = records.next().transpose().map_err(record_error)?;
-    let second = pending.take_if(|r| is_second_header(r, opts.decimal_comma));
+    let second = pending.take_if(|r| is_second_header(r));
     let Layout { headers, i_time, i_freq, i_power, i_speed, i_mech } =
         layout(path, column_names(&first, second.as_ref()), opts)?;
     let mapped = [Some(i_time), Some(i_freq), Some(i_power), i_speed, i_mech];
@@ -482,7 +497,9 @@ pub fn read_bytes(
             ));
         }
         if rows.lines.is_empty() && rows.units_row.is_none() {
-            if let Some(units) = read_units_row(path, line, &rec, &mapped, &headers, opts.decimal_comma)? {
+            if let Some(units) =
+                read_units_row(path, line, &rec, &mapped, &headers, opts.decimal_comma, given_units(opts))?
+            {
                 rows.units_row = Some((line, units));
                 continue;
             }
@@ -752,5 +769,21 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("column `power_mw` for power appears twice (columns 3 and 4)"), "{e}");
+    }
+
+    /// `--units` overrides a units row's cell, even one the tool does not know; text over a
+    /// time-stamp column (`UTC`) is a label; a European file read without --decimal-comma gets
+    /// the hint on its first data row, not a header taken from it.
+    #[test]
+    fn a_units_row_gives_way_to_units_and_labels_time_stamps() {
+        let text = "t,f,P\ns,Hz,MVA\n0,50,1\n1,50,2\n";
+        let (c, _, _) = read_str(text, &opts("time=t,frequency=f,power=P", "power=MW")).unwrap();
+        assert_eq!(c.power_mw, [1.0, 2.0]);
+        let text = "t,f,P\nUTC,Hz,kW\n2025-01-01 00:00:00,50,1000\n2025-01-01 00:00:01,50,2000\n";
+        let (c, _, _) = read_str(text, &opts("time=t,frequency=f,power=P", "")).unwrap();
+        assert_eq!((c.time_s[1], c.power_mw[1]), (1.0, 2.0));
+        let e =
+            read_str("t;f;P\n0,00;50,000;280,1\n", &opts("time=t,frequency=f,power=P", "")).unwrap_err().to_string();
+        assert!(e.contains("line 2, column `t`") && e.contains("--decimal-comma"), "{e}");
     }
 }

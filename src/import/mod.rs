@@ -516,6 +516,11 @@ impl Format {
 /// The columns inside `span` (all of them without one); the cut is named in `checks`.
 fn cut(columns: Columns, span: Option<Span>, checks: &mut Vec<QualityCheck>) -> Result<Columns> {
     let Some(span) = span else { return Ok(columns) };
+    // The cut searches the time column: one that does not increase is left whole, and the data
+    // checks refuse it naming the line (a recorder restart is not cut into an arbitrary piece).
+    if columns.time_s.windows(2).any(|w| !(w[1] > w[0])) {
+        return Ok(columns);
+    }
     let (columns, check) = span.cut(columns)?;
     checks.push(check);
     Ok(columns)

@@ -593,6 +593,18 @@ fn span_scores_a_record_up_to_its_collapse() {
     let checks = b["cases"][0]["data_quality"]["checks"].as_array().unwrap();
     let span = checks.iter().find(|c| c["check"] == "span").expect("a span check")["detail"].as_str().unwrap();
     assert_eq!(span, "scored 0 s to 6 s of the record's 0 s to 8 s (301 of 401 samples, line 2 to line 302)");
+    // Two recordings one after the other (a recorder restart): refused naming the line where
+    // time goes back, with a span or without (the cut does not pick an arbitrary piece).
+    let restart = dir.path().join("restart.csv");
+    let text = std::fs::read_to_string(&plain).unwrap();
+    let body = text.split_once('\n').map_or("", |(_, rest)| rest);
+    std::fs::write(&restart, format!("{text}{body}")).unwrap();
+    let r = restart.to_str().unwrap();
+    for args in [&["--trace", r, "--unit", u][..], &["--trace", r, "--unit", u, "--span", "1:5"][..]] {
+        let (code, _, err, _) = score(args, &dir.path().join("d"));
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains("line 303: time goes backwards"), "{args:?}: {err}");
+    }
     for (spec, needle) in [
         ("100:200", "keeps 0 sample(s) of its 401 (0 s to 8 s)"),
         ("5:3", "ends before it starts"),
