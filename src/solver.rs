@@ -248,8 +248,9 @@ impl Adams {
             true,
             |ok, (((((&p, &k), a), b), c), d)| {
                 let fourth = (k + d) - 4.0 * (a + c) + 6.0 * b;
-                // A non-finite value fails the comparison: RK4 then takes the step.
-                ok & ((scale * fourth).abs() <= AB_TOLERANCE * p.abs().max(1.0))
+                // A non-finite value fails the test: RK4 then takes the step (and the run stops
+                // there, naming the state).
+                ok & p.is_finite() & ((scale * fourth).abs() <= AB_TOLERANCE * p.abs().max(1.0))
             },
         );
         if accepted {
