@@ -399,8 +399,9 @@ fn rough_edges(t: &[f64], signed: &[(usize, f64)], thr: f64, short: f64, edges: 
     // between two drops) and at least the short window of its samples is above the threshold. A
     // RoCoF that only decays from the peak (a dip towards its nadir) is one ramp.
     let ramp_in = |side: &[(usize, f64)]| {
-        let above: Vec<usize> = side.iter().filter(|&&(_, r)| r >= thr).map(|&(i, _)| i).collect();
-        matches!((above.first(), above.last()), (Some(&a), Some(&b)) if t[b] - t[a] >= short)
+        let first = side.iter().find(|&&(_, r)| r >= thr);
+        let last = side.iter().rfind(|&&(_, r)| r >= thr);
+        matches!((first, last), (Some(&(a, _)), Some(&(b, _))) if t[b] - t[a] >= short)
     };
     let left = signed.partition_point(|&(i, _)| t[i] < t[signed[s].0] - 0.5 * short);
     let right = signed.partition_point(|&(i, _)| t[i] <= t[signed[e].0] + 0.5 * short);
@@ -513,9 +514,8 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
     let runs = threshold_runs(&r500, thr);
     // A fitted slope this many standard deviations of the recorder's noise is a ramp.
     let sigma = noise_sigma(f);
-    // Rough edges: where the 250 ms RoCoF, of the run's sign, is above half its peak; and, in
-    // what is left of the run on either side, the ramps of their own (a slower ramp before or
-    // after a steep one, a second drop after a plateau).
+    // Rough edges: where the 250 ms RoCoF, of the run's sign, is above half its peak, and the
+    // ramps of their own beyond a gap (a second drop after a plateau), by `rough_edges`.
     let mut edges: Vec<(usize, usize)> = Vec::new();
     for (k, &(a, b, sign)) in runs.iter().enumerate() {
         // Half a window's reach beyond the run, but not into a neighbouring run (whose shoulder

@@ -88,10 +88,10 @@ fn time_cell(
         (_, Some((l, f))) => {
             Err(format!("`{cell}` is not a time stamp like line {l}'s (`{}`)", timestamp::describe(&f)))
         }
-        (_, None) if lines_before == 0 && !decimal_comma && number(cell, true).is_some() => {
+        (_, None) if first_row && !decimal_comma && number(cell, true).is_some() => {
             Err(format!("`{cell}` is not a number (for a decimal comma use --decimal-comma)"))
         }
-        (_, None) if lines_before == 0 => Err(format!(
+        (_, None) if first_row => Err(format!(
             "`{cell}` is neither a number (seconds, or --units time=ms|us|min) nor a time stamp ({})",
             timestamp::FORMS
         )),
@@ -255,14 +255,13 @@ struct Layout {
 /// variable with its unit in the second: `All calculations,Gen 1` over `Time in s,Active Power
 /// in MW`).
 fn is_second_header(rec: &::csv::StringRecord) -> bool {
-    let quantities = [Quantity::Time, Quantity::Frequency, Quantity::Power, Quantity::Speed];
     rec.iter().any(|c| !c.is_empty())
         && rec.iter().all(|c| {
             // A number in decimal commas is data even without --decimal-comma (whose hint the
             // cell's message then gives).
             number(c, true).is_none()
                 && timestamp::parse(c).is_none()
-                && quantities.iter().all(|&q| Unit::parse(q, unit_cell(c)).is_none())
+                && QUANTITIES.iter().all(|&q| Unit::parse(q, unit_cell(c)).is_none())
         })
 }
 
@@ -513,15 +512,13 @@ pub fn read_bytes(
         checks.push(two_rows_check(&first, second, &headers));
     }
     let unit_of = column_units(opts, &mapped, &headers, units_row.as_ref(), &mut checks);
+    let scale = |v: &[f64], k: f64| -> Vec<f64> { v.iter().map(|x| x * k).collect() };
+    // The factor to the trace's unit of mapped column `k` (time, frequency, power, speed, mech).
+    let factor = |k: usize| unit_of[k].factor(QUANTITIES[k], bases);
     let time_s = match first_stamp {
-        None => {
-            let k = unit_of[0].factor(Quantity::Time, bases);
-            values[i_time].iter().map(|v| v * k).collect()
-        }
+        None => scale(&values[i_time], factor(0)),
         Some(first) => stamp_seconds(path, opts, first, &stamps, &mut checks)?,
     };
-    let scale = |v: &[f64], k: f64| -> Vec<f64> { v.iter().map(|x| x * k).collect() };
-    let factor = |k: usize, q: Quantity| unit_of[k].factor(q, bases);
     let mut extra = Vec::new();
     for (c, name) in headers.iter().enumerate() {
         if mapped.contains(&Some(c)) && Some(c) != i_mech {
@@ -536,14 +533,14 @@ pub fn read_bytes(
             continue;
         }
         let out_name = if Some(c) == i_mech { ch::MECH_POWER_MW.to_owned() } else { name.clone() };
-        let k = if Some(c) == i_mech { factor(4, Quantity::Power) } else { 1.0 };
+        let k = if Some(c) == i_mech { factor(4) } else { 1.0 };
         extra.push((out_name, scale(&values[c], k)));
     }
     let columns = Columns {
         time_s,
-        frequency_hz: scale(&values[i_freq], factor(1, Quantity::Frequency)),
-        power_mw: scale(&values[i_power], factor(2, Quantity::Power)),
-        speed_rpm: i_speed.map(|i| scale(&values[i], factor(3, Quantity::Speed))),
+        frequency_hz: scale(&values[i_freq], factor(1)),
+        power_mw: scale(&values[i_power], factor(2)),
+        speed_rpm: i_speed.map(|i| scale(&values[i], factor(3))),
         extra,
         names: [
             headers[i_freq].clone(),
