@@ -109,7 +109,7 @@ pub fn simulate_model_with(
     let mut block: Vec<f64> = Vec::with_capacity(ROWS_PER_BLOCK * width);
     let flush = |block: &mut Vec<f64>, columns: &mut [Vec<f64>]| {
         for (j, col) in columns.iter_mut().enumerate() {
-            col.extend(block.iter().skip(j).step_by(width));
+            col.extend(block.chunks_exact(width).map(|r| r[j]));
         }
         block.clear();
     };

@@ -123,15 +123,22 @@ impl Rk4 {
 
     /// The other three stages and the update, with `k1` already evaluated at `(t, x)`.
     fn finish<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, h: f64, x: &mut [f64]) {
+        let k1 = std::mem::take(&mut self.k1);
+        self.finish_from(sys, t, h, x, &k1);
+        self.k1 = k1;
+    }
+
+    /// [`Rk4::finish`] with the first stage `k1` held elsewhere (the Adams history's newest).
+    fn finish_from<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, h: f64, x: &mut [f64], k1: &[f64]) {
         let half = 0.5 * h;
-        axpy(&mut self.stage, x, half, &self.k1);
+        axpy(&mut self.stage, x, half, k1);
         sys.derivatives(t + half, &self.stage, &mut self.k2);
         axpy(&mut self.stage, x, half, &self.k2);
         sys.derivatives(t + half, &self.stage, &mut self.k3);
         axpy(&mut self.stage, x, h, &self.k3);
         sys.derivatives(t + h, &self.stage, &mut self.k4);
         let sixth = h / 6.0;
-        for ((((xi, &a), &b), &c), &d) in x.iter_mut().zip(&self.k1).zip(&self.k2).zip(&self.k3).zip(&self.k4) {
+        for ((((xi, &a), &b), &c), &d) in x.iter_mut().zip(k1).zip(&self.k2).zip(&self.k3).zip(&self.k4) {
             *xi += sixth * (a + 2.0 * (b + c) + d);
         }
     }
@@ -180,10 +187,11 @@ impl History {
         Self { f: std::array::from_fn(|_| vec![0.0; dim]), head: 0, valid: 0, h: 0.0 }
     }
 
-    /// Takes f_n, reached by a step of length `h_prev` (0: the history starts again here).
-    fn push(&mut self, k1: &[f64], h_prev: f64) {
+    /// Takes f_n from `k1`, reached by a step of length `h_prev` (0: the history starts again
+    /// here), by swapping buffers: `k1` is left holding the discarded f_{n−4}.
+    fn push(&mut self, k1: &mut Vec<f64>, h_prev: f64) {
         self.head = (self.head + 3) % 4;
-        self.f[self.head].copy_from_slice(k1);
+        std::mem::swap(&mut self.f[self.head], k1);
         if !(h_prev > 0.0) || self.valid == 0 {
             self.valid = 1;
         } else if self.valid == 1 || (h_prev - self.h).abs() > 1e-9 * self.h {
@@ -214,9 +222,10 @@ impl Adams {
     }
 
     /// Predicts the step of length `h` from `x` to `t_next`, evaluates the model there (with
-    /// the recorder when `row` is not empty) and, when Milne's estimate is within
-    /// [`AB_TOLERANCE`] for every state, takes it: `x` becomes the prediction, `k1` and `row` its
-    /// evaluation, and the result is true. Otherwise nothing is changed.
+    /// the recorder into `self.row` when `record`) and, when Milne's estimate is within
+    /// [`AB_TOLERANCE`] for every state, takes it: `x` becomes the prediction, `k1` its
+    /// derivatives, `self.row` the row of the new state, and the result is true. Otherwise only
+    /// `self.row` and the scratch are changed.
     fn try_step<D: Dynamics + ?Sized>(
         &mut self,
         sys: &D,
@@ -224,7 +233,7 @@ impl Adams {
         h: f64,
         x: &mut [f64],
         k1: &mut Vec<f64>,
-        row: &mut [f64],
+        record: bool,
     ) -> bool {
         let hist = &self.history;
         if hist.valid < 4 || (h - hist.h).abs() > 1e-9 * hist.h {
@@ -234,10 +243,10 @@ impl Adams {
         for (((((p, &xi), a), b), c), d) in self.predicted.iter_mut().zip(x.iter()).zip(f0).zip(f1).zip(f2).zip(f3) {
             *p = xi + h * (AB4[0] * a + AB4[1] * b + AB4[2] * c + AB4[3] * d);
         }
-        if row.is_empty() {
-            sys.derivatives(t_next, &self.predicted, &mut self.k);
-        } else {
+        if record {
             sys.derivatives_recorded(t_next, &self.predicted, &mut self.k, &mut self.row);
+        } else {
+            sys.derivatives(t_next, &self.predicted, &mut self.k);
         }
         // Corrector − predictor is (9h/24)·(f_{n+1} − 4f_n + 6f_{n−1} − 4f_{n−2} + f_{n−3}), the
         // AM4 and AB4 weights subtracted: the fourth difference of the derivatives, without the
@@ -256,7 +265,6 @@ impl Adams {
         if accepted {
             x.copy_from_slice(&self.predicted);
             std::mem::swap(k1, &mut self.k);
-            row.copy_from_slice(&self.row);
         }
         accepted
     }
@@ -364,23 +372,33 @@ pub fn integrate_with<D: Dynamics + ?Sized>(
     let mut h_prev = 0.0;
     let mut breaks = grid.breaks.iter().peekable();
     let ts = grid.times();
+    let record = !row.is_empty();
     for (n, w) in ts.windows(2).enumerate() {
-        if !evaluated {
+        // The row of (t, x): the accepted Adams step's evaluation (its own buffer, so the row is
+        // never copied), else the first stage's.
+        if evaluated {
+            observe(sys, w[0], x, &adams.row);
+        } else {
             rk.first_stage(sys, w[0], x, row);
+            observe(sys, w[0], x, row);
         }
-        observe(sys, w[0], x, row);
         if breaks.next_if(|&&b| b == n).is_some() {
             h_prev = 0.0;
         }
         let h = w[1] - w[0];
-        evaluated = method == Method::Adaptive && {
-            adams.history.push(&rk.k1, h_prev);
-            adams.try_step(sys, w[1], h, x, &mut rk.k1, row)
+        let adaptive = method == Method::Adaptive;
+        evaluated = adaptive && {
+            adams.history.push(&mut rk.k1, h_prev);
+            adams.try_step(sys, w[1], h, x, &mut rk.k1, record)
         };
         // An accepted Adams step is finite (a non-finite value fails its check); RK4's is checked.
         if !evaluated {
             good.copy_from_slice(x);
-            rk.finish(sys, w[0], h, x);
+            if adaptive {
+                rk.finish_from(sys, w[0], h, x, adams.history.at(0));
+            } else {
+                rk.finish(sys, w[0], h, x);
+            }
             if let Some(i) = x.iter().position(|v| !v.is_finite()) {
                 x.copy_from_slice(&good);
                 return Err(Diverged {
@@ -392,12 +410,19 @@ pub fn integrate_with<D: Dynamics + ?Sized>(
             }
         }
         let before = sys.discrete_state();
-        rk.stage.copy_from_slice(x);
+        // The state before the hook: an accepted prediction is still in `adams.predicted`.
+        let unhooked: &[f64] = if evaluated {
+            &adams.predicted
+        } else {
+            rk.stage.copy_from_slice(x);
+            &rk.stage
+        };
         sys.after_step(w[1], x);
         // A clamp that moved the state or a discrete switch breaks the history's smoothness, and
-        // the evaluation at the prediction no longer describes the state observed.
-        let same =
-            sys.discrete_state() == before && rk.stage.iter().zip(x.iter()).all(|(a, b)| a.to_bits() == b.to_bits());
+        // the evaluation at the prediction no longer describes the state observed. (Bit by bit,
+        // without an early exit: the comparison vectorises.)
+        let same = sys.discrete_state() == before
+            && unhooked.iter().zip(x.iter()).fold(true, |ok, (a, b)| ok & (a.to_bits() == b.to_bits()));
         if same {
             h_prev = h;
         } else {
@@ -406,10 +431,14 @@ pub fn integrate_with<D: Dynamics + ?Sized>(
         }
     }
     let last = ts[ts.len() - 1];
-    if !row.is_empty() && !evaluated {
-        rk.first_stage(sys, last, x, row);
+    if evaluated {
+        observe(sys, last, x, &adams.row);
+    } else {
+        if record {
+            rk.first_stage(sys, last, x, row);
+        }
+        observe(sys, last, x, row);
     }
-    observe(sys, last, x, row);
     Ok(())
 }
 

@@ -54,13 +54,26 @@ impl fmt::Display for TraceError {
 
 impl std::error::Error for TraceError {}
 
+/// Whether every value is finite: v·0 is ±0 for a finite v and NaN otherwise, summed in four
+/// independent lanes (no branch, no chain from one value to the next: the loop vectorises). The
+/// row of a failure is searched for only then.
+fn all_finite(values: &[f64]) -> bool {
+    let mut lanes = [0.0_f64; 4];
+    let chunks = values.chunks_exact(4);
+    let tail = chunks.remainder().iter().fold(0.0, |a, v| a + v * 0.0);
+    for c in chunks {
+        for (lane, v) in lanes.iter_mut().zip(c) {
+            *lane += v * 0.0;
+        }
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail == 0.0
+}
+
 fn check_channel(name: &str, values: &[f64], n: usize) -> Result<(), TraceError> {
     if values.len() != n {
         return Err(TraceError::LengthMismatch { channel: name.to_owned(), expected: n, found: values.len() });
     }
-    // Branch-free over blocks (the compiler vectorises the fold); the row only on a failure.
-    let finite = values.chunks(256).all(|block| block.iter().fold(true, |ok, v| ok & v.is_finite()));
-    if !finite {
+    if !all_finite(values) {
         let row = values.iter().position(|v| !v.is_finite()).unwrap_or_default();
         return Err(TraceError::NotFinite { channel: name.to_owned(), row });
     }
@@ -209,6 +222,32 @@ mod tests {
         assert!(matches!(err, TraceError::NotFinite { row: 1, .. }));
         let err = Trace::new(vec![0.0, 1.0], vec![50.0; 2], vec![0.0; 3]).unwrap_err();
         assert!(matches!(err, TraceError::LengthMismatch { found: 3, .. }));
+    }
+
+    /// Every kind of non-finite value is found wherever it sits (in a lane of four or in the
+    /// tail), and the extremes of finite values (±0, the largest and the smallest) are not.
+    #[test]
+    fn the_finiteness_check_finds_every_non_finite_value_and_only_those() {
+        let finite = [0.0, -0.0, f64::MAX, f64::MIN, f64::MIN_POSITIVE, 5e-324, -1.0];
+        for n in [1, 3, 4, 5, 8, 11] {
+            let v: Vec<f64> = (0..n).map(|i| finite[i % finite.len()]).collect();
+            assert!(all_finite(&v), "{v:?}");
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                for at in 0..n {
+                    let mut w = v.clone();
+                    w[at] = bad;
+                    assert!(!all_finite(&w), "{bad} at {at} of {n}");
+                    let err = Trace::new((0..=n).map(|i| i as f64).collect(), vec![50.0; n + 1], {
+                        let mut p = w.clone();
+                        p.push(0.0);
+                        p
+                    })
+                    .unwrap_err();
+                    assert_eq!(err, TraceError::NotFinite { channel: ch::POWER_MW.to_owned(), row: at });
+                }
+            }
+        }
+        assert!(all_finite(&[]));
     }
 
     #[test]

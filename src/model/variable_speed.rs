@@ -391,8 +391,10 @@ impl VariableSpeedStation {
         let n = self.n;
         let us = &us[..n];
         let w = &x[WATERWAY..];
-        let flag = |f: &dyn Fn(&UnitSignals) -> bool| if us.iter().any(f) { 1.0 } else { 0.0 };
-        let flags = [flag(&|s| s.soft_limiter_active), flag(&|s| s.clipped), flag(&|s| s.fcr_clamped)];
+        // Whether any unit's soft limiter acts, its command clips, its FCR clamps: one pass.
+        let any =
+            us.iter().fold([false; 3], |[a, b, c], s| [a | s.soft_limiter_active, b | s.clipped, c | s.fcr_clamped]);
+        let flags = any.map(|f| if f { 1.0 } else { 0.0 });
         let ww = &self.waterway;
         let tanks = [ww.headrace_flow(w), w[waterway::H_U], w[waterway::H_L], ww.tailrace_flow(w)];
         let energy = self.kinetic_energy(x) * pb;
