@@ -394,7 +394,8 @@ fn a_ten_minute_recording_scores_like_run_on_its_steepest_event() {
                 // lag inside that second is not in the record, and reads the window's first
                 // second, after the curved onset's last RoCoF change, about 1 % high (the issue's
                 // 2 % is not met on every draw: the reference is one power sample, its 0.1 MW of
-                // noise another 0.8 %). 2 % holds from 50 samples/s.
+                // noise another 0.8 %). 2 % holds from 50 samples/s; at 1/s no estimator can hold
+                // it for every unit (the next test).
                 let tol = if rate >= 50.0 { 0.02 } else { 0.03 };
                 if rel(got, want) >= tol {
                     failures.push(format!(
@@ -406,6 +407,80 @@ fn a_ten_minute_recording_scores_like_run_on_its_steepest_event() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Why the 1/s bound of the must-show above is 3 % and not the 2 %: no estimator on 1/s
+/// samples can meet 2 % for every unit. Under the 10-minute frequency (imposed with a first-order
+/// hold, so its RoCoF is constant within each second), a lag-free synthetic-inertia unit
+/// (ΔP = −K_d·(df/dt)/f₀·P_r at every millisecond) and the same unit 300 ms late have the same
+/// power at every whole second, to rounding: their 1/s recordings are one file, and any score of
+/// that file is one number. Yet `run` (the 1-ms trace over the steepest event's window) gives
+/// them dp_ratio 4–5 % apart (on these draws; 3.9 % on a fourth), so the score is more than 2 %
+/// off for one of the two. The held-back
+/// reading `score` uses (each sample stands for the second that ends at it) is the exact one for
+/// the unit without lag: within 0.5 % of its `run` on every draw. A real unit's lag inside each
+/// second (0.1 s for the bundled DFIM and machine, 0.2 s for the grid-forming battery) is in
+/// `run`'s mean and not in the samples: that is the +1.2 to +1.9 % of the must-show at 1/s.
+#[test]
+fn at_one_sample_a_second_a_late_unit_and_a_prompt_one_leave_the_same_record() {
+    let unit = inertia_score::config::UnitFile::load(&bundled("units/frades2-dfim-kd8.toml")).unwrap();
+    let decl = runner::declaration(&unit, None);
+    let (f0, pr) = (decl.nominal_frequency_hz, decl.rated_power_mw);
+    let k = decl.declared_tau_s / f0 * pr;
+    for seed in [31, 1, 2] {
+        let files = Files::new();
+        let (profile, _) = runner::load_profile(&ten_minute_profile(&files, 1.0, seed)).unwrap();
+        let (ts, fs) = ten_minute_record(1.0, seed);
+        // The imposed frequency at 1 ms, and the two units' power on it.
+        let t: Vec<f64> = (0..=600_000_u32).map(|i| f64::from(i) * 1e-3).collect();
+        let f: Vec<f64> = t
+            .iter()
+            .map(|&x| {
+                let j = (x.floor() as usize).min(ts.len() - 2);
+                fs[j] + (fs[j + 1] - fs[j]) * (x - ts[j]) / (ts[j + 1] - ts[j])
+            })
+            .collect();
+        let prompt: Vec<f64> = (0..t.len())
+            .map(|i| 280.0 - if i == 0 { 0.0 } else { k * (f[i] - f[i - 1]) / (t[i] - t[i - 1]) })
+            .collect();
+        let late: Vec<f64> = (0..t.len()).map(|i| prompt[i.saturating_sub(300)]).collect();
+        // Their recordings at the whole seconds (from 1 s: the late unit's first 300 ms are held).
+        let gap = (1..=600).map(|s| (prompt[s * 1000] - late[s * 1000]).abs()).fold(0.0, f64::max);
+        assert!(gap < 1e-6, "seed {seed}: the two records differ by {gap} MW");
+        let run = |p: &[f64]| {
+            let trace = Trace::new(t.clone(), f.clone(), p.to_vec()).unwrap();
+            let score = runner::score_profile("run", &trace, &decl, &profile, &Thresholds::default()).unwrap();
+            let w = score
+                .windows
+                .iter()
+                .max_by(|a, b| a.rocof_hz_per_s.unwrap().abs().total_cmp(&b.rocof_hz_per_s.unwrap().abs()))
+                .unwrap()
+                .clone();
+            w
+        };
+        let (a, b) = (run(&prompt), run(&late));
+        let (ra, rb) = (a.dp_ratio.unwrap(), b.dp_ratio.unwrap());
+        // No number is within 2 % of both.
+        let (lo, hi) = (ra.min(rb), ra.max(rb));
+        assert!(
+            0.98 * hi > 1.02 * lo,
+            "seed {seed}: run's dp_ratio {ra} (prompt) and {rb} (late): one score could be within 2 % of both"
+        );
+        // The record itself, scored without a profile: the prompt unit's run within 0.5 %.
+        let mut csv = String::from("time_s,frequency_hz,power_mw\n");
+        for s in 0..=600 {
+            let _ = writeln!(csv, "{},{},{}", t[s * 1000], f[s * 1000], prompt[s * 1000]);
+        }
+        let rec = files.write("rec.csv", &csv);
+        let unit_path = bundled("units/frades2-dfim-kd8.toml");
+        let (code, err, sc) = score_cli(
+            &["--trace", rec.to_str().unwrap(), "--unit", unit_path.to_str().unwrap()],
+            &files.path().join("score"),
+        );
+        assert!(code < 2, "seed {seed}: {err}");
+        let got = window_over(&sc.unwrap()["cases"][0], a.start_s + 0.5)["dp_ratio"].as_f64().unwrap();
+        assert!(rel(got, ra) < 0.005, "seed {seed}: the record scores {got}, the prompt unit's run {ra}");
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
