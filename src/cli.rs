@@ -362,6 +362,12 @@ pub struct ScoreArgs {
     /// fault is scored up to it [default: the whole record].
     #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
     pub span: Option<String>,
+    /// Which way the record counts active power: `generation` (power injected into the grid is
+    /// positive, the trace's convention) or `consumption` (power drawn from the grid is positive,
+    /// as a pump's or a charging store's recorder often writes it: power and mech_power are
+    /// negated) [default: generation].
+    #[arg(long = "power-sign", value_name = "SIGN")]
+    pub power_sign: Option<String>,
     /// Windows whose |RoCoF| is below this are listed as not scored and get no verdict, Hz/s
     /// [default: 0.002 pu/s of the unit's nominal frequency, 0.1 Hz/s at 50 Hz]. Also the
     /// event-detection threshold, unless --min-rocof-pu is given.
@@ -401,6 +407,11 @@ pub struct ValidateArgs {
     /// time=s|ms|us|min.
     #[arg(long, value_name = "MAP")]
     pub units: Option<String>,
+    /// Which way the recording counts active power, as for `score`: `generation` (injection
+    /// positive) or `consumption` (power drawn from the grid positive: negated) [default:
+    /// generation].
+    #[arg(long = "power-sign", value_name = "SIGN")]
+    pub power_sign: Option<String>,
     /// Error thresholds: `simulation` (the reference is a simulation), `field-test` (a
     /// measurement; DyCoV's looser table), or a TOML file with DyCoV's key names
     /// (thr_P_mxe_before, …).

@@ -784,6 +784,34 @@ pub fn score_recording_csv(req: &ScoreRequest, csv: &[u8]) -> Result<SuiteRun> {
     score_with(req, |bases| import::import_csv_bytes(&req.trace_path, csv, &req.import, bases))
 }
 
+/// A warning when the unit answers every scored window against the prediction (dp_ratio below 0
+/// in each, −0.5 or below in one at least, so that a unit with no response and noise does not
+/// raise it): the record most likely counts power the other way round (a pump's recorder writing
+/// consumption as positive), which `--power-sign` turns. A unit that truly answers backwards
+/// fails its verdicts either way; the warning says what else the number can mean.
+fn sign_hint(score: &CaseScore, sign: import::PowerSign) -> Option<inertia_metrics::QualityCheck> {
+    let ratios: Vec<f64> = score.windows.iter().filter_map(|w| w.dp_ratio).collect();
+    let highest = ratios.iter().copied().reduce(f64::max)?;
+    let lowest = ratios.iter().copied().reduce(f64::min)?;
+    if !(highest < 0.0 && lowest <= -0.5) {
+        return None;
+    }
+    let range = if ratios.len() == 1 { num(lowest) } else { format!("{} to {}", num(lowest), num(highest)) };
+    let (now, other) = match sign {
+        import::PowerSign::Generation => ("injected into", "consumption"),
+        import::PowerSign::Consumption => ("drawn from", "generation"),
+    };
+    Some(inertia_metrics::QualityCheck {
+        check: "power sign".into(),
+        status: inertia_metrics::QualityStatus::Warn,
+        detail: format!(
+            "ΔP opposes the τ·RoCoF prediction in every scored window (dp_ratio {range}), read with power {now} \
+             the grid as positive; if the record counts it the other way (a pump or a charging store), score it \
+             with --power-sign {other}"
+        ),
+    })
+}
+
 fn score_with(req: &ScoreRequest, read: impl FnOnce(&Bases) -> Result<import::Imported>) -> Result<SuiteRun> {
     let mut inputs: Vec<InputFile> = Vec::new();
     let (unit, sha) = load_hashed::<UnitFile>(&req.unit_path)?;
@@ -817,6 +845,7 @@ fn score_with(req: &ScoreRequest, read: impl FnOnce(&Bases) -> Result<import::Im
     let mut checks = imported.checks;
     let pre_event = score.pre_event.map(|b| (b.start_s, b.end_s));
     checks.extend(quality::assess(&trace, &windows, pre_event, &declared_limits(&unit), &imported.locator));
+    checks.extend(sign_hint(&score, req.import.power_sign));
     // On a resampled record the gaps check sees the uniform grid; the record's own gaps (held or
     // interpolated) are in the `resampling` check.
     if checks.iter().any(|c| c.check == "resampling") {

@@ -400,6 +400,7 @@ def score(
     verdicts: Optional[str] = None,
     resample: Optional[str] = None,
     span: Optional[str] = None,
+    power_sign: Optional[str] = None,
 ) -> Scorecard:
     """Scores a trace with the same metrics as ``run`` (``inertia-score score``).
 
@@ -413,7 +414,8 @@ def score(
     command's flags of the same names (``--min-rocof``, ``--min-rocof-pu``, ``--required-tau``,
     ``--verdicts`` (a verdict family: ``paper``, ``rte-gfm-envelope``, ``ffr``, ``withstand``),
     ``--resample`` (``auto``, ``off`` or a step such as ``1ms``), ``--span`` (``"300:620"``: the
-    part of the record to score, seconds on its clock);
+    part of the record to score, seconds on its clock), ``--power-sign`` (``"consumption"``: the
+    record counts power drawn from the grid as positive, as a pump's recorder often does);
     for files also ``--separator``, ``--decimal-comma``, ``--secondary``, ``--three-phase``,
     ``--rate``, ``--class``); error messages name those flags.
     """
@@ -426,7 +428,7 @@ def score(
             common = dict(
                 out=_opt_path(out), formats=_formats(formats), units=unit_spec,
                 min_rocof=min_rocof_hz_per_s, min_rocof_pu=min_rocof_pu_per_s, required_tau=required_tau_s,
-                verdicts=verdicts, resample=resample, span=span,
+                verdicts=verdicts, resample=resample, span=span, power_sign=power_sign,
             )
             if _is_dataframe(trace) or isinstance(trace, Trace):
                 if any([separator, decimal_comma, secondary, three_phase, rate_hz]) or phasor_class != "P":
@@ -487,6 +489,7 @@ def validate(
     min_rocof_pu_per_s: Optional[float] = None,
     max_steps: Optional[int] = None,
     max_memory_mb: Optional[int] = None,
+    power_sign: Optional[str] = None,
 ) -> Validation:
     """Validates a unit model against a field recording (``inertia-score validate``).
 
@@ -497,7 +500,7 @@ def validate(
     a TOML file), with τ_eff of model and recording reconciled. ``fit`` names unit-file keys to
     calibrate (``"controller.kd_s"`` or a list); with ``out`` the report folder (and the
     calibrated unit file) is written there. The options are the command's flags of the same
-    names (``--step``, ``--min-rocof-pu``); errors name those flags.
+    names (``--step``, ``--min-rocof-pu``, ``--power-sign``); errors name those flags.
     """
     keys = [fit] if isinstance(fit, str) else list(fit or [])
     keys = [k.strip() for part in keys for k in part.split(",") if k.strip()]
@@ -508,6 +511,7 @@ def validate(
                 unit_path, os.fspath(recording), columns=_spec(columns, none_word="none"), units=_spec(units),
                 thresholds=os.fspath(thresholds), fit=keys, out=_opt_path(out), formats=_formats(formats),
                 step_s=step_s, min_rocof_pu=min_rocof_pu_per_s, max_steps=max_steps, max_memory_mb=max_memory_mb,
+                power_sign=power_sign,
             )
         except InertiaScoreError as e:
             raise inputs.relabel(e) from None

@@ -187,6 +187,7 @@ struct ScoreFlags {
     verdicts: Option<VerdictFamily>,
     resample: Option<String>,
     span: Option<String>,
+    power_sign: Option<String>,
 }
 
 /// `--verdicts FAMILY` by its name on the command line.
@@ -224,6 +225,7 @@ impl ScoreFlags {
             phasor: PhasorArgs { three_phase: self.three_phase, rate: self.rate, class: self.class },
             resample: self.resample,
             span: self.span,
+            power_sign: self.power_sign,
             verdicts: self.verdicts,
         }
     }
@@ -264,7 +266,7 @@ fn score_with(
 #[pyo3(signature = (trace, unit, profile=None, out=None, formats=Vec::new(), columns=None, units=None,
     separator=None, decimal_comma=false, secondary=false, min_rocof=None, min_rocof_pu=None, required_tau=None,
     three_phase=None, rate=None, phasor_class="P", max_steps=None, max_memory_mb=None, verdicts=None, resample=None,
-    span=None))]
+    span=None, power_sign=None))]
 fn score_file(
     py: Python<'_>,
     trace: PathBuf,
@@ -288,6 +290,7 @@ fn score_file(
     verdicts: Option<String>,
     resample: Option<String>,
     span: Option<String>,
+    power_sign: Option<String>,
 ) -> PyResult<(String, String)> {
     let flags = ScoreFlags {
         unit,
@@ -306,6 +309,7 @@ fn score_file(
         verdicts: verdict_family(verdicts.as_deref())?,
         resample,
         span,
+        power_sign,
     };
     let formats = report_formats(&formats)?;
     let limits = (limit("--max-steps", max_steps)?, limit("--max-memory-mb", max_memory_mb)?);
@@ -364,7 +368,8 @@ fn table_csv(columns: &[(String, Column<'_>)]) -> PyResult<Vec<u8>> {
 /// and read by the same reader as a file named `name`, so it scores exactly as that file.
 #[pyfunction]
 #[pyo3(signature = (name, columns, unit, profile=None, out=None, formats=Vec::new(), column_map=None,
-    units=None, min_rocof=None, min_rocof_pu=None, required_tau=None, verdicts=None, resample=None, span=None))]
+    units=None, min_rocof=None, min_rocof_pu=None, required_tau=None, verdicts=None, resample=None, span=None,
+    power_sign=None))]
 fn score_table(
     py: Python<'_>,
     name: PathBuf,
@@ -381,6 +386,7 @@ fn score_table(
     verdicts: Option<String>,
     resample: Option<String>,
     span: Option<String>,
+    power_sign: Option<String>,
 ) -> PyResult<(String, String)> {
     let columns: Vec<(String, Column<'_>)> = columns
         .into_iter()
@@ -414,6 +420,7 @@ fn score_table(
         verdicts: verdict_family(verdicts.as_deref())?,
         resample,
         span,
+        power_sign,
     };
     let formats = report_formats(&formats)?;
     score_with(py, &flags.args(name, out), formats, (None, None), |req| runner::score_recording_csv(req, &bytes))
@@ -425,7 +432,7 @@ fn score_table(
 #[pyfunction]
 #[pyo3(signature = (unit, recording, columns=None, units=None, thresholds="field-test".to_owned(),
     fit=Vec::new(), out=None, formats=Vec::new(), step_s=5e-3, min_rocof_pu=None, max_steps=None,
-    max_memory_mb=None))]
+    max_memory_mb=None, power_sign=None))]
 fn validate(
     py: Python<'_>,
     unit: PathBuf,
@@ -440,6 +447,7 @@ fn validate(
     min_rocof_pu: Option<f64>,
     max_steps: Option<u64>,
     max_memory_mb: Option<u64>,
+    power_sign: Option<String>,
 ) -> PyResult<(String, bool, String)> {
     use inertia_score::validate as v;
     let formats = report_formats(&formats)?;
@@ -449,6 +457,7 @@ fn validate(
         recording,
         columns,
         units,
+        power_sign,
         thresholds,
         out: out.clone(),
         format: Vec::new(),

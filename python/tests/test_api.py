@@ -146,6 +146,26 @@ def test_a_dataframe_with_datetimes_and_a_span_scores_as_seconds(recorded: Path)
     assert details["span"].startswith(f"scored 0 s to {end:g} s"), details
 
 
+def test_a_consumption_positive_table_scores_with_power_sign(recorded: Path) -> None:
+    """A pump recorder's sign: the power negated scores backwards with a warning naming the flag,
+    and with ``power_sign="consumption"`` exactly as the trace in its own convention."""
+    pd = pytest.importorskip("pandas")
+    df = pd.read_csv(recorded / "trace.csv")
+    want = isc.score(df, UNIT_KD8, RAMP, name="trace.csv").to_dict()["cases"][0]
+    flipped = df.copy()
+    flipped["power_mw"] = -flipped["power_mw"]
+    if "mech_power_mw" in flipped:
+        flipped["mech_power_mw"] = -flipped["mech_power_mw"]
+    raw = isc.score(flipped, UNIT_KD8, name="trace.csv").to_dict()["cases"][0]
+    warn = [c for c in raw["data_quality"]["checks"] if c["check"] == "power sign"]
+    assert warn and warn[0]["status"] == "warn" and "--power-sign consumption" in warn[0]["detail"], warn
+    got = isc.score(flipped, UNIT_KD8, RAMP, name="trace.csv", power_sign="consumption").to_dict()["cases"][0]
+    assert got["windows"] == want["windows"]
+    assert got["verdicts"] == want["verdicts"]
+    with pytest.raises(isc.InertiaScoreError, match="--power-sign"):
+        isc.score(flipped, UNIT_KD8, RAMP, name="trace.csv", power_sign="sideways")
+
+
 def test_a_simulated_trace_scores_as_its_csv(recorded: Path) -> None:
     trace = isc.simulate(UNIT_KD8, RAMP, step_s=0.002)
     done = cli("score", "--trace", "trace.csv", "--unit", UNIT_KD8, "--profile", RAMP, "--out", "o", cwd=recorded)

@@ -308,6 +308,59 @@ pub struct ImportOptions {
     pub resample: resample::Resample,
     /// The part of the record to keep ([`Span`]); `None`: all of it.
     pub span: Option<Span>,
+    /// Which way the record counts active power ([`PowerSign`]).
+    pub power_sign: PowerSign,
+}
+
+/// Which way a record counts active power. The trace's convention is the generator's: power
+/// injected into the grid is positive, so a unit that answers falling frequency raises it. A
+/// record of a pump or a charging store often counts consumption as positive (the load
+/// convention); its power columns are then negated on import.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PowerSign {
+    /// Injection positive (the trace's own convention): the columns as they are.
+    #[default]
+    Generation,
+    /// Consumption positive: power and mechanical power negated.
+    Consumption,
+}
+
+impl PowerSign {
+    /// Parses `generation` or `consumption` (`--power-sign`).
+    pub fn parse(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "generation" | "generator" | "injection" => Ok(Self::Generation),
+            "consumption" | "load" => Ok(Self::Consumption),
+            other => Err(Error::Usage(format!(
+                "--power-sign: `{other}` is neither `generation` (power injected into the grid is positive, \
+                 the default) nor `consumption` (power drawn from the grid is positive)"
+            ))),
+        }
+    }
+
+    /// Applies the convention to imported columns: consumption-positive power (and mechanical
+    /// power) negated, and named in `checks`.
+    fn apply(self, mut c: Columns, checks: &mut Vec<QualityCheck>) -> Columns {
+        if self == Self::Consumption {
+            let flip = |v: &mut Vec<f64>| v.iter_mut().for_each(|x| *x = -*x + 0.0);
+            flip(&mut c.power_mw);
+            for (name, v) in &mut c.extra {
+                if name == ch::MECH_POWER_MW {
+                    flip(v);
+                }
+            }
+            checks.push(QualityCheck {
+                check: "power sign".into(),
+                status: inertia_metrics::QualityStatus::Pass,
+                detail: format!(
+                    "`{}` counts power drawn from the grid as positive (--power-sign consumption): negated, so \
+                     that ΔP > 0 is power injected into the grid",
+                    c.names[1]
+                ),
+            });
+        }
+        c
+    }
 }
 
 impl Default for ImportOptions {
@@ -321,6 +374,7 @@ impl Default for ImportOptions {
             three_phase: None,
             resample: resample::Resample::Auto,
             span: None,
+            power_sign: PowerSign::Generation,
         }
     }
 }
@@ -537,6 +591,7 @@ pub fn import_csv_bytes(path: &Path, bytes: &[u8], opts: &ImportOptions, bases: 
     }
     let (columns, format, mut checks) = csv::read_bytes(path, bytes, opts, bases)?;
     let columns = cut(columns, opts.span, &mut checks)?;
+    let columns = opts.power_sign.apply(columns, &mut checks);
     let (trace, mut more) = quality::check_columns(columns.clone(), bases)?;
     checks.append(&mut more);
     Ok(Imported { trace, format, locator: columns.locator, checks, sources: columns.sources, undefined: Vec::new() })
@@ -569,6 +624,7 @@ pub fn import(path: &Path, opts: &ImportOptions, bases: &Bases) -> Result<Import
         }
     };
     let columns = cut(columns, opts.span, &mut checks)?;
+    let columns = opts.power_sign.apply(columns, &mut checks);
     let (trace, mut more) = quality::check_columns(columns.clone(), bases)?;
     checks.append(&mut more);
     // Phasors are on the estimator's own reporting grid; a span left out is a dead bus, which

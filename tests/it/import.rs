@@ -374,6 +374,87 @@ fn simulate_then_score_gives_the_metrics_of_run() {
     }));
 }
 
+/// A pump's recorder that counts consumption as positive: scored as it is, every window's
+/// dp_ratio is negative and the data-quality checks say which flag turns the sign; scored with
+/// `--power-sign consumption` it gives exactly the windows of the same record in the trace's own
+/// convention. A sign that is neither word exits 2 naming the flag.
+#[test]
+fn a_pump_record_counting_consumption_positive_is_named_and_turned() {
+    let dir = tempdir();
+    let unit = bundled("units/frades2-dfim-pump-kd8.toml");
+    let sim = dir.path().join("sim.csv");
+    bin()
+        .args(["simulate", "--unit"])
+        .arg(&unit)
+        .arg("--profile")
+        .arg(bundled("profiles/rocof-2hz-1s.toml"))
+        .arg("--out")
+        .arg(&sim)
+        .assert()
+        .code(0);
+    // The same record with power and mechanical power counted as consumption.
+    let text = std::fs::read_to_string(&sim).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let flip: Vec<bool> = header.iter().map(|h| *h == "power_mw" || *h == "mech_power_mw").collect();
+    assert_eq!(flip.iter().filter(|f| **f).count(), 2, "{header:?}");
+    let mut pump = header.join(",") + "\n";
+    for line in lines {
+        let cells: Vec<String> = line
+            .split(',')
+            .zip(&flip)
+            .map(|(c, &f)| if f { format!("{}", -c.parse::<f64>().unwrap()) } else { c.to_owned() })
+            .collect();
+        pump += &(cells.join(",") + "\n");
+    }
+    let rec = dir.path().join("pump.csv");
+    std::fs::write(&rec, pump).unwrap();
+    let u = unit.to_str().unwrap();
+    let check = |sc: &Value| -> Option<Value> {
+        sc["cases"][0]["data_quality"]["checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["check"] == "power sign")
+            .cloned()
+    };
+
+    let (truth_code, _, _, truth) =
+        score(&["--trace", sim.to_str().unwrap(), "--unit", u, "--format", "json"], &dir.path().join("a"));
+    assert!(truth_code < 2);
+    let truth = truth.unwrap();
+    assert!(check(&truth).is_none(), "the trace's own convention needs no word: {:?}", check(&truth));
+
+    let (code, _, _, raw) =
+        score(&["--trace", rec.to_str().unwrap(), "--unit", u, "--format", "json"], &dir.path().join("b"));
+    assert_eq!(code, 1, "every window answers backwards: the verdicts fail");
+    let raw = raw.unwrap();
+    for w in raw["cases"][0]["windows"].as_array().unwrap() {
+        assert!(num(&w["dp_ratio"]).unwrap() < 0.0, "{w}");
+    }
+    let warn = check(&raw).expect("a power-sign warning");
+    assert_eq!(warn["status"], "warn");
+    let detail = warn["detail"].as_str().unwrap();
+    assert!(detail.contains("--power-sign consumption") && detail.contains("opposes"), "{detail}");
+
+    let (code, _, _, turned) = score(
+        &["--trace", rec.to_str().unwrap(), "--unit", u, "--format", "json", "--power-sign", "consumption"],
+        &dir.path().join("c"),
+    );
+    assert_eq!(code, truth_code);
+    let turned = turned.unwrap();
+    assert_eq!(turned["cases"][0]["windows"], truth["cases"][0]["windows"]);
+    assert_eq!(turned["cases"][0]["verdicts"], truth["cases"][0]["verdicts"]);
+    let named = check(&turned).expect("the flag is recorded");
+    assert_eq!(named["status"], "pass");
+    assert!(named["detail"].as_str().unwrap().contains("`power_mw`"), "{named}");
+
+    let (code, _, err, _) =
+        score(&["--trace", rec.to_str().unwrap(), "--unit", u, "--power-sign", "load-positive"], &dir.path().join("d"));
+    assert_eq!(code, 2);
+    assert!(err.contains("--power-sign: `load-positive` is neither `generation`"), "{err}");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Bad input: exit 2, the file and the line named, no report left behind.
 // ---------------------------------------------------------------------------------------------

@@ -92,6 +92,34 @@ fn kd8(replace: &[(&str, &str)]) -> String {
     unit_text("frades2-dfim-kd8", replace)
 }
 
+/// A recording that counts consumption as positive validates with `power_sign` consumption
+/// exactly as the same recording in the trace's convention (same errors, same τ), and fails
+/// without it.
+#[test]
+fn a_consumption_positive_recording_validates_with_its_sign() {
+    let c = case(&kd8(&[]), 50.0, false);
+    let text = std::fs::read_to_string(&c.rec).unwrap();
+    let mut flipped = String::from("time_s,frequency_hz,power_mw\n");
+    for line in text.lines().skip(1) {
+        let v: Vec<&str> = line.split(',').collect();
+        let _ = writeln!(flipped, "{},{},{}", v[0], v[1], -v[2].parse::<f64>().unwrap());
+    }
+    let rec = c.files.write("flipped.csv", &flipped);
+    let u = c.files.write("same.toml", &kd8(&[]));
+    let want = validate::validate(&request(&u, &c.rec, &[], 5e-3)).unwrap();
+    assert!(want.pass, "{:?}", want.failures);
+    let mut req = request(&u, &rec, &[], 5e-3);
+    assert!(validate::validate(&req).map_or(true, |v| !v.pass), "the negated recording must not validate as it is");
+    req.import.power_sign = import::PowerSign::Consumption;
+    let got = validate::validate(&req).unwrap();
+    assert!(got.pass, "{:?}", got.failures);
+    assert_eq!(got.windows.len(), want.windows.len());
+    for (g, w) in got.windows.iter().zip(&want.windows) {
+        assert_eq!(g.power, w.power, "{}", w.window.part.name());
+    }
+    assert_eq!(got.inertia[0].recording, want.inertia[0].recording);
+}
+
 #[test]
 fn the_unit_that_made_the_recording_validates_at_50_and_at_1_sample_per_second() {
     for rate in [50.0, 1.0] {
