@@ -583,14 +583,14 @@ fn draw_case<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &CasePlot) ->
     let (head, body) = root.split_vertically(64);
     head.draw(&Text::new(c.title.clone(), (20, 10), font(TITLE_PX)))?;
     let shown = if c.view_s == c.span_s {
-        format!("whole trace, {}–{} s", fmt_num(c.span_s.0), fmt_num(c.span_s.1))
+        format!("whole trace, {}–{} s", fmt_time(c.span_s.0), fmt_time(c.span_s.1))
     } else {
         format!(
             "{}–{} s shown of the trace's {}–{} s (whole trace in trace.csv)",
-            fmt_num(c.view_s.0),
-            fmt_num(c.view_s.1),
-            fmt_num(c.span_s.0),
-            fmt_num(c.span_s.1)
+            fmt_time(c.view_s.0),
+            fmt_time(c.view_s.1),
+            fmt_time(c.span_s.0),
+            fmt_time(c.span_s.1)
         )
     };
     head.draw(&Text::new(
@@ -736,7 +736,8 @@ fn frequency_panel<DB: DrawingBackend>(panel: &DrawingArea<DB, Shift>, legend_x:
     ys.push(c.nominal_hz);
     let yr = padded(ys);
     let mut chart = panel_chart(&area, c.view_s, yr, true)?;
-    mesh(&mut chart, Some("time (s)"), "grid frequency (Hz)")?;
+    let origin = time_origin(c.view_s);
+    mesh_from(&mut chart, Some(&time_desc(origin)), origin, "grid frequency (Hz)")?;
     shade_windows(&mut chart, &c.windows, yr)?;
     chart.draw_series(DashedLineSeries::new(
         [(c.view_s.0, c.nominal_hz), (c.view_s.1, c.nominal_hz)],
@@ -774,7 +775,44 @@ fn panel_chart<DB: DrawingBackend>(
         .build_cartesian_2d(x.0..x.1, y.0..y.1)?)
 }
 
+/// Where the time axis counts from: 0, or for a trace on a wall clock (a Unix-time or
+/// time-of-day column, |t| ≥ 10⁴ s) the round hundred of seconds at or before the view's start,
+/// so that the ticks read 20, 22, … instead of one 1.7679e9 under every tick.
+fn time_origin(view: (f64, f64)) -> f64 {
+    if view.0.abs() < 1e4 {
+        0.0
+    } else {
+        (view.0 / 100.0).floor() * 100.0
+    }
+}
+
+/// A time for the chart's header: to the hundredth, never in scientific notation.
+fn fmt_time(v: f64) -> String {
+    let s = inertia_metrics::format::fixed(v, 2);
+    let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_owned() } else { s };
+    s.replace('-', "−")
+}
+
+/// The time axis' description for `origin` ([`time_origin`]).
+fn time_desc(origin: f64) -> String {
+    if origin == 0.0 {
+        "time (s)".to_owned()
+    } else {
+        format!("time (s) from {}", fmt_time(origin))
+    }
+}
+
 fn mesh<DB: DrawingBackend>(chart: &mut Chart2d<'_, DB>, x_desc: Option<&str>, y_desc: &str) -> Drawn {
+    mesh_from(chart, x_desc, 0.0, y_desc)
+}
+
+/// [`mesh`] with the x ticks counted from `origin`.
+fn mesh_from<DB: DrawingBackend>(
+    chart: &mut Chart2d<'_, DB>,
+    x_desc: Option<&str>,
+    origin: f64,
+    y_desc: &str,
+) -> Drawn {
     let mut m = chart.configure_mesh();
     m.label_style(font(LABEL_PX))
         .axis_desc_style(font(DESC_PX))
@@ -786,8 +824,9 @@ fn mesh<DB: DrawingBackend>(chart: &mut Chart2d<'_, DB>, x_desc: Option<&str>, y
         .y_label_formatter(&tick)
         .y_desc(y_desc);
     let blank = |_: &f64| String::new();
+    let from = |v: &f64| fmt_num(*v - origin);
     if let Some(d) = x_desc {
-        m.x_desc(d).x_label_formatter(&tick);
+        m.x_desc(d).x_label_formatter(&from);
         m.draw()?;
     } else {
         m.x_label_formatter(&blank);

@@ -12,6 +12,7 @@ use inertia_score::results::{CaseRun, SuiteRun};
 use inertia_score::runner::{score_trace, tool_info};
 use scraper::{ElementRef, Html, Selector};
 use serde_json::Value;
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 fn bundled_suite() -> PathBuf {
@@ -827,4 +828,62 @@ fn the_first_error_in_suite_order_is_reported_though_later_cases_run_alongside()
     std::fs::write(&suite, text).unwrap();
     let err = inertia_score::runner::run_suite(&suite).err().expect("the suite fails").to_string();
     assert!(err.contains("small.toml") && err.contains("must be larger than the unit"), "{err}");
+}
+
+/// Regression: a record on the Unix clock (seconds since 1970, as a historian writes them) drew
+/// every time tick of its case chart as `1.7679e9` and its header as `1.7679e9–1.7679e9 s`. The
+/// time axis now counts from a round hundred of seconds before the view, which its description
+/// names, and the header gives the times in full; a record on its own clock keeps `time (s)`.
+#[test]
+fn a_record_on_the_unix_clock_gets_readable_time_ticks() {
+    let dir = tempfile::tempdir().unwrap();
+    let sim = dir.path().join("sim.csv");
+    let unit = root().join("test-profiles/units/frades2-fixed-speed.toml");
+    let o = bin()
+        .args(["simulate", "--unit"])
+        .arg(&unit)
+        .arg("--profile")
+        .arg(root().join("test-profiles/profiles/rocof-2hz-1s.toml"))
+        .arg("--out")
+        .arg(&sim)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&sim).unwrap();
+    let mut lines = text.lines();
+    let mut unix = lines.next().unwrap().to_owned() + "\n";
+    for line in lines {
+        let (t, rest) = line.split_once(',').unwrap();
+        let t: f64 = t.parse().unwrap();
+        let _ = writeln!(unix, "{:.3},{rest}", 1_767_880_020.0 + t);
+    }
+    let rec = dir.path().join("unix.csv");
+    std::fs::write(&rec, unix).unwrap();
+    let page_text = |trace: &Path, out: &str| -> String {
+        let out = dir.path().join(out);
+        let o = bin()
+            .args(["score", "--trace"])
+            .arg(trace)
+            .arg("--unit")
+            .arg(&unit)
+            .arg("--out")
+            .arg(&out)
+            .args(["--format", "html"])
+            .output()
+            .unwrap();
+        assert!(o.status.code().unwrap() < 2, "{}", String::from_utf8_lossy(&o.stderr));
+        let pages: Vec<PathBuf> = files_with(&out, ".html").into_iter().filter(|p| p.parent() != Some(&out)).collect();
+        assert_eq!(pages.len(), 1, "{pages:?}");
+        let doc = Html::parse_document(&std::fs::read_to_string(&pages[0]).unwrap());
+        doc.select(&sel("svg text")).map(|t| t.text().collect::<String>() + "\n").collect()
+    };
+    let texts = page_text(&rec, "unix");
+    assert!(texts.contains("time (s) from 1767880000"), "{texts}");
+    assert!(!texts.contains("e9"), "a tick or header in scientific notation:\n{texts}");
+    assert!(texts.contains("1767880020–1767880030 s shown of the trace's 1767880020–1767880040 s"), "{texts}");
+    let ticks: Vec<&str> =
+        texts.lines().filter(|l| l.parse::<f64>().is_ok_and(|v| (20.0..=32.0).contains(&v))).collect();
+    assert!(ticks.len() >= 4, "time ticks counted from 1767880000: {texts}");
+    let own = page_text(&sim, "own");
+    assert!(own.contains("time (s)\n") && !own.contains("from"), "{own}");
 }
