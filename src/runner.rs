@@ -375,20 +375,37 @@ fn reference_comparisons(
     step_s: f64,
 ) -> Vec<ReferenceComparison> {
     let on_load_step = |c: &CaseRun| c.score.windows.first().is_some_and(|w| w.kind == WindowKind::LoadStep);
-    // A case on a load step kept its full frequency; the trace is built for the comparison only.
-    let at = |i: usize| full[i].as_ref().and_then(|f| f.trace(profiles[i], step_s));
-    let mut out = Vec::new();
-    for (ri, r) in cases.iter().enumerate().filter(|(_, c)| on_load_step(c) && c.declaration.fixed_speed) {
-        let Some(rt) = at(ri) else { continue };
-        for (ci, c) in cases.iter().enumerate().filter(|(_, c)| on_load_step(c) && !c.declaration.fixed_speed) {
-            if c.score.profile == r.score.profile && c.declaration.rated_power_mw == r.declaration.rated_power_mw {
-                if let Some(ct) = at(ci) {
-                    out.push(compare((&r.score, &rt), (&c.score, &ct)));
-                }
+    let pairs: Vec<(usize, usize)> = cases
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| on_load_step(c) && c.declaration.fixed_speed)
+        .flat_map(|(ri, r)| {
+            cases.iter().enumerate().filter_map(move |(ci, c)| {
+                (on_load_step(c)
+                    && !c.declaration.fixed_speed
+                    && c.score.profile == r.score.profile
+                    && c.declaration.rated_power_mw == r.declaration.rated_power_mw)
+                    .then_some((ri, ci))
+            })
+        })
+        .collect();
+    // A case on a load step kept its full frequency; its trace is built for the comparisons
+    // only, once however many pairs it is in.
+    let mut built: Vec<Option<Option<Trace>>> = vec![None; cases.len()];
+    for &(ri, ci) in &pairs {
+        for i in [ri, ci] {
+            if built[i].is_none() {
+                built[i] = Some(full[i].as_ref().and_then(|f| f.trace(profiles[i], step_s)));
             }
         }
     }
-    out
+    pairs
+        .iter()
+        .filter_map(|&(ri, ci)| match (&built[ri], &built[ci]) {
+            (Some(Some(rt)), Some(Some(ct))) => Some(compare((&cases[ri].score, rt), (&cases[ci].score, ct))),
+            _ => None,
+        })
+        .collect()
 }
 
 /// Every `stride`-th sample of a trace, and the last: the rows trace.csv writes and the plots

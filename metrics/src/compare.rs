@@ -2,7 +2,7 @@
 //! far apart their frequency traces run (the paper's islanded question: does the variable-speed
 //! unit with K_d = τ_m hold the frequency as a synchronous machine would?).
 
-use crate::numeric::{finite, interpolate, sample_range};
+use crate::numeric::{finite, sample_range, Interpolator};
 use crate::scorecard::CaseScore;
 use crate::trace::Trace;
 use serde::{Deserialize, Serialize};
@@ -33,8 +33,9 @@ pub fn compare(reference: (&CaseScore, &Trace), case: (&CaseScore, &Trace)) -> R
     let (mut max, mut sum, mut n) = (None::<f64>, 0.0, 0usize);
     if let Some(w) = cs.windows.first() {
         let end = ct.span_s().1.min(rt.span_s().1);
+        let mut reference = Interpolator::new(rt.time_s(), rt.frequency_hz());
         for i in sample_range(ct.time_s(), w.start_s, end, true) {
-            let d = (ct.frequency_hz()[i] - interpolate(rt.time_s(), rt.frequency_hz(), ct.time_s()[i])).abs();
+            let d = (ct.frequency_hz()[i] - reference.at(ct.time_s()[i])).abs();
             max = Some(max.map_or(d, |m| m.max(d)));
             sum += d * d;
             n += 1;

@@ -32,6 +32,48 @@ pub fn interpolate(t: &[f64], y: &[f64], at: f64) -> f64 {
     y[i] + w * (y[i + 1] - y[i])
 }
 
+/// [`interpolate`] for a run of queries in time order: the bracketing sample is found by walking
+/// on from the last query's (a binary search per query when it goes back), and the value is the
+/// same number `interpolate` gives.
+#[derive(Debug, Clone)]
+pub struct Interpolator<'a> {
+    t: &'a [f64],
+    y: &'a [f64],
+    i: usize,
+}
+
+impl<'a> Interpolator<'a> {
+    pub fn new(t: &'a [f64], y: &'a [f64]) -> Self {
+        Self { t, y, i: 0 }
+    }
+
+    /// `interpolate(t, y, at)`.
+    pub fn at(&mut self, at: f64) -> f64 {
+        let (t, y) = (self.t, self.y);
+        let n = t.len();
+        if n == 0 {
+            return f64::NAN;
+        }
+        if at <= t[0] {
+            return y[0];
+        }
+        if at >= t[n - 1] {
+            return y[n - 1];
+        }
+        // Here t[0] < at < t[n − 1]: the last sample at or before `at` is below n − 1.
+        if t[self.i] > at {
+            self.i = index_at_or_before(t, at);
+        }
+        while t[self.i + 1] <= at {
+            self.i += 1;
+        }
+        let i = self.i;
+        let (t0, t1) = (t[i], t[i + 1]);
+        let w = (at - t0) / (t1 - t0);
+        y[i] + w * (y[i + 1] - y[i])
+    }
+}
+
 /// ∫ y dt over `[a, b]` by the trapezoidal rule on the sample grid, with the end points
 /// interpolated linearly so that a window need not fall on samples.
 pub fn integrate(t: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
@@ -208,6 +250,28 @@ pub fn solve_dense(a: &mut [f64], b: &mut [f64], n: usize) -> Option<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The walking interpolator gives `interpolate`'s number, to the bit, for queries in order
+    /// (on samples, between them, before and after the record), after a query that goes back,
+    /// and on an empty or one-sample record.
+    #[test]
+    fn the_interpolator_is_interpolate_to_the_bit() {
+        let t: Vec<f64> = (0..200).map(|i| f64::from(i) * 0.013 + (f64::from(i) * 0.7).sin() * 0.004).collect();
+        let y: Vec<f64> = t.iter().map(|x| (3.0 * x).cos() * 50.0).collect();
+        let mut queries: Vec<f64> = (0..700).map(|k| -0.2 + f64::from(k) * 0.0041).collect();
+        queries.extend(t.iter().copied());
+        queries.extend([1.0, 0.5, 0.5, 2.0, -1.0, 9.0, t[57]]);
+        let mut ordered = queries[..700].to_vec();
+        ordered.extend(t.iter().copied());
+        for qs in [&ordered, &queries] {
+            let mut ip = Interpolator::new(&t, &y);
+            for &q in qs {
+                assert_eq!(ip.at(q).to_bits(), interpolate(&t, &y, q).to_bits(), "at {q}");
+            }
+        }
+        assert!(Interpolator::new(&[], &[]).at(1.0).is_nan());
+        assert_eq!(Interpolator::new(&[1.0], &[7.0]).at(3.0), 7.0);
+    }
 
     #[test]
     fn trapezoid_is_exact_for_piecewise_linear_and_interpolates_ends() {
