@@ -395,9 +395,11 @@ fn rough_edges(t: &[f64], signed: &[(usize, f64)], thr: f64, short: f64, edges: 
     }
     edges.push((signed[s].0, signed[e].0));
     // Beyond the span's shoulders (half the window on either side), a side holds a ramp of its
-    // own when a gap, the RoCoF below the threshold, separates it from the span (a plateau
-    // between two drops) and at least the short window of its samples is above the threshold. A
-    // RoCoF that only decays from the peak (a dip towards its nadir) is one ramp.
+    // own when at least the short window of its samples is above the threshold and either a
+    // gap, the RoCoF below the threshold, separates it from the span (a plateau between two
+    // drops) or its RoCoF is steady (a staircase: −1 Hz/s, then −0.4 Hz/s with no plateau). A
+    // RoCoF that only decays from the peak (a dip towards its nadir) is one ramp: it falls on
+    // through the side, from below half the peak down to the threshold, and is not steady.
     let ramp_in = |side: &[(usize, f64)]| {
         let first = side.iter().find(|&&(_, r)| r >= thr);
         let last = side.iter().rfind(|&&(_, r)| r >= thr);
@@ -409,10 +411,42 @@ fn rough_edges(t: &[f64], signed: &[(usize, f64)], thr: f64, short: f64, edges: 
     let gap_before = before.iter().rposition(|&(_, r)| r >= thr).is_some_and(|j| j + 1 < before.len());
     let gap_after = after.iter().position(|&(_, r)| r >= thr).is_some_and(|j| j > 0);
     for (side, gap) in [(before, gap_before), (after, gap_after)] {
-        if gap && ramp_in(side) {
+        if ramp_in(side) && (gap || steady(t, side, thr, short)) {
             rough_edges(t, side, thr, short, edges);
         }
     }
+}
+
+/// Largest ratio between the mean RoCoF of the two halves of a steady ramp ([`steady`]). A
+/// RoCoF that decays exponentially from a peak P down to the threshold θ has √(P/2θ) between
+/// the halves of its tail, so a dip of 3θ or more is never steady; a staircase's ramp is 1.
+pub const STEADY_RATIO: f64 = 1.2;
+
+/// Whether the RoCoF of `side` (sample, RoCoF of the run's sign) holds one level: inside its
+/// first and last samples at or above `thr`, half the short window in from each (where the
+/// sliding window straddles the ramp's ends), over at least the short window, the mean RoCoF of
+/// the first half and of the second are within [`STEADY_RATIO`] of each other (means over
+/// halves, so that the recorder's noise on single values does not decide).
+fn steady(t: &[f64], side: &[(usize, f64)], thr: f64, short: f64) -> bool {
+    let (Some(a), Some(b)) = (side.iter().position(|&(_, r)| r >= thr), side.iter().rposition(|&(_, r)| r >= thr))
+    else {
+        return false;
+    };
+    let (ta, tb) = (t[side[a].0] + 0.5 * short, t[side[b].0] - 0.5 * short);
+    if tb - ta < short {
+        return false;
+    }
+    let mid = 0.5 * (ta + tb);
+    let mean = |from: f64, to: f64| {
+        let (sum, n) = side[a..=b]
+            .iter()
+            .filter(|&&(i, _)| t[i] >= from && t[i] <= to)
+            .fold((0.0, 0usize), |(s, n), &(_, r)| (s + r, n + 1));
+        (n > 0).then(|| sum / n as f64)
+    };
+    let (Some(m1), Some(m2)) = (mean(ta, mid), mean(mid, tb)) else { return false };
+    let (lo, hi) = (m1.min(m2), m1.max(m2));
+    lo >= thr && hi <= STEADY_RATIO * lo
 }
 
 /// Most knots fitted together. A continuous piecewise-linear fit costs (samples × knots²) per
@@ -859,5 +893,56 @@ mod tests {
         let f: Vec<f64> = t.iter().map(|&x| 50.0 - (1.0 - (-(x - 2.0).max(0.0)).exp())).collect();
         let (w, _) = detect_events(&Trace::new(t, f, vec![100.0; 601]).unwrap(), &DetectOptions::new(50.0));
         assert!(w.len() == 1 && (w[0].start_s - 2.0).abs() <= 0.021, "{w:?}");
+    }
+
+    /// A staircase, two ramps of one sign without a plateau between (−1 Hz/s, then −0.4 Hz/s),
+    /// is two windows whichever comes first, with and without 5 mHz of noise; a RoCoF that decays
+    /// from its peak (a dip towards its nadir, from 0.5 to 2 Hz/s, τ from 0.5 to 3 s) stays one
+    /// ramp. On a951ac8 the staircase's slower ramp was left out with no word.
+    #[test]
+    fn a_staircase_is_a_window_per_ramp_and_a_dip_one_window() {
+        let t: Vec<f64> = (0..=1000).map(|i| f64::from(i) / 50.0).collect();
+        for (r1, l1, r2, l2) in
+            [(-1.0, 1.0, -0.4, 2.0), (-0.4, 2.0, -1.0, 1.0), (0.8, 1.5, 0.3, 3.0), (-0.5, 2.0, -0.2, 3.0)]
+        {
+            for (noise, seed) in [(0.0, 1), (0.005, 7), (0.005, 8)] {
+                let mut g = Noise(seed);
+                let f: Vec<f64> = t
+                    .iter()
+                    .map(|&x| {
+                        50.0 + r1 * (x - 5.0).clamp(0.0, l1) + r2 * (x - 5.0 - l1).clamp(0.0, l2) + noise * g.gauss()
+                    })
+                    .collect();
+                let (w, ev) =
+                    detect_events(&Trace::new(t.clone(), f, vec![100.0; t.len()]).unwrap(), &DetectOptions::new(50.0));
+                let case = format!("{r1} for {l1} s, then {r2} for {l2} s, noise {noise}: {w:?}");
+                assert_eq!(w.len(), 2, "{case}");
+                let tol = if noise > 0.0 { 0.06 } else { 0.021 };
+                assert!((w[0].start_s - 5.0).abs() <= tol && (w[0].end_s - 5.0 - l1).abs() <= tol, "{case}");
+                assert!((w[1].start_s - 5.0 - l1).abs() <= tol && (w[1].end_s - 5.0 - l1 - l2).abs() <= tol, "{case}");
+                let slope_tol = if noise > 0.0 { 0.03 } else { 1e-3 };
+                assert!(
+                    (ev[0].rocof_fit_hz_per_s - r1).abs() < slope_tol
+                        && (ev[1].rocof_fit_hz_per_s - r2).abs() < slope_tol,
+                    "{case} {ev:?}"
+                );
+            }
+        }
+        for peak in [0.5, 1.0, 2.0] {
+            for tau in [0.5, 1.0, 3.0] {
+                for (noise, seed) in [(0.0, 1), (0.005, 3)] {
+                    let mut g = Noise(seed);
+                    let f: Vec<f64> = t
+                        .iter()
+                        .map(|&x| 50.0 - peak * tau * (1.0 - (-(x - 2.0).max(0.0) / tau).exp()) + noise * g.gauss())
+                        .collect();
+                    let (w, _) = detect_events(
+                        &Trace::new(t.clone(), f, vec![100.0; t.len()]).unwrap(),
+                        &DetectOptions::new(50.0),
+                    );
+                    assert_eq!(w.len(), 1, "dip of {peak} Hz/s, τ {tau} s, noise {noise}: {w:?}");
+                }
+            }
+        }
     }
 }
