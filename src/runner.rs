@@ -801,32 +801,65 @@ pub fn score_recording_csv(req: &ScoreRequest, csv: &[u8]) -> Result<SuiteRun> {
     score_with(req, |bases| import::import_csv_bytes(&req.trace_path, csv, &req.import, bases))
 }
 
-/// A warning when the unit answers every scored window against the prediction (dp_ratio below 0
-/// in each, −0.5 or below in one at least, so that a unit with no response and noise does not
-/// raise it): the record most likely counts power the other way round (a pump's recorder writing
-/// consumption as positive), which `--power-sign` turns. A unit that truly answers backwards
-/// fails its verdicts either way; the warning says what else the number can mean.
-fn sign_hint(score: &CaseScore, sign: import::PowerSign) -> Option<inertia_metrics::QualityCheck> {
+/// A warning when the record's sign of power looks reversed, named `power direction`:
+/// - read as the record counts it (`sign`), the unit answers every scored window against the
+///   prediction (dp_ratio below 0 in each that has one, −0.5 or below in one at least, so that a
+///   unit with no response and noise does not raise it), and its pre-event power does not have
+///   the sign of the unit file's operating point (`initial_power_mw`, when either is below 5 % of
+///   the rating the sign says nothing): the record most likely counts power the other way
+///   round (a pump's recorder writing consumption as positive), which `--power-sign` turns. A
+///   unit that answers backwards at the file's operating point gets no such advice: its
+///   verdicts fail, which is what they are for;
+/// - with `--power-sign consumption`, the pre-event power has the opposite sign of the unit
+///   file's operating point: the flag may be what reversed it.
+fn sign_hint(score: &CaseScore, sign: import::PowerSign, unit: &UnitFile) -> Option<inertia_metrics::QualityCheck> {
+    let material = |p: f64| p.abs() >= 0.05 * unit.rated_power_mw;
+    let p0 = score.pre_event.map(|b| b.power_mw)?;
+    let file = unit.initial_power_mw;
+    let opposite = material(p0) && material(file) && p0.signum() != file.signum();
+    let agrees = material(p0) && material(file) && p0.signum() == file.signum();
+    let warn = |detail: String| {
+        Some(inertia_metrics::QualityCheck {
+            check: "power direction".into(),
+            status: inertia_metrics::QualityStatus::Warn,
+            detail,
+        })
+    };
     let ratios: Vec<f64> = score.windows.iter().filter_map(|w| w.dp_ratio).collect();
-    let highest = ratios.iter().copied().reduce(f64::max)?;
-    let lowest = ratios.iter().copied().reduce(f64::min)?;
-    if !(highest < 0.0 && lowest <= -0.5) {
-        return None;
-    }
-    let range = if ratios.len() == 1 { num(lowest) } else { format!("{} to {}", num(lowest), num(highest)) };
+    let highest = ratios.iter().copied().reduce(f64::max);
+    let lowest = ratios.iter().copied().reduce(f64::min);
+    let backwards = matches!((lowest, highest), (Some(lo), Some(hi)) if hi < 0.0 && lo <= -0.5);
     let (now, other) = match sign {
         import::PowerSign::Generation => ("injected into", "consumption"),
         import::PowerSign::Consumption => ("drawn from", "generation"),
     };
-    Some(inertia_metrics::QualityCheck {
-        check: "power sign".into(),
-        status: inertia_metrics::QualityStatus::Warn,
-        detail: format!(
-            "ΔP opposes the τ·RoCoF prediction in every scored window (dp_ratio {range}), read with power {now} \
-             the grid as positive; if the record counts it the other way (a pump or a charging store), score it \
-             with --power-sign {other}"
-        ),
-    })
+    if backwards && !agrees {
+        let (lo, hi) = (lowest.unwrap_or_default(), highest.unwrap_or_default());
+        let range = if ratios.len() == 1 { num(lo) } else { format!("{} to {}", num(lo), num(hi)) };
+        let why = if opposite {
+            format!(
+                ", and the pre-event power of {} MW has the opposite sign of the unit file's initial_power_mw ({} MW)",
+                num(p0),
+                num(file)
+            )
+        } else {
+            String::new()
+        };
+        return warn(format!(
+            "ΔP opposes the τ·RoCoF prediction in every scored window with a dp_ratio ({range}), read with power \
+             {now} the grid as positive{why}; if the record counts it the other way (a pump or a charging store), \
+             score it with --power-sign {other}"
+        ));
+    }
+    if sign == import::PowerSign::Consumption && opposite {
+        return warn(format!(
+            "read with --power-sign consumption, the pre-event power is {} MW, of the opposite sign of the unit \
+             file's initial_power_mw ({} MW): check that the record counts power drawn from the grid as positive",
+            num(p0),
+            num(file)
+        ));
+    }
+    None
 }
 
 fn score_with(req: &ScoreRequest, read: impl FnOnce(&Bases) -> Result<import::Imported>) -> Result<SuiteRun> {
@@ -862,7 +895,7 @@ fn score_with(req: &ScoreRequest, read: impl FnOnce(&Bases) -> Result<import::Im
     let mut checks = imported.checks;
     let pre_event = score.pre_event.map(|b| (b.start_s, b.end_s));
     checks.extend(quality::assess(&trace, &windows, pre_event, &declared_limits(&unit), &imported.locator));
-    checks.extend(sign_hint(&score, req.import.power_sign));
+    checks.extend(sign_hint(&score, req.import.power_sign, &unit));
     // On a resampled record the gaps check sees the uniform grid; the record's own gaps (held or
     // interpolated) are in the `resampling` check.
     if checks.iter().any(|c| c.check == "resampling") {

@@ -366,7 +366,8 @@ pub fn integrate_with<D: Dynamics + ?Sized>(
     let mut rk = Rk4::new(dim);
     let mut adams = Adams::new(dim, row.len());
     let mut good = x.to_vec();
-    // Whether rk.k1 and row already hold the evaluation at (t, x): an accepted Adams step's.
+    // Whether rk.k1 and adams.row already hold the evaluation at (t, x): an accepted Adams step's
+    // (after a rejected one, rk.k1 holds a discarded derivative that nothing reads).
     let mut evaluated = false;
     // Length of the step that reached x with the history still smooth (0: start it again).
     let mut h_prev = 0.0;

@@ -157,7 +157,7 @@ def test_a_consumption_positive_table_scores_with_power_sign(recorded: Path) -> 
     if "mech_power_mw" in flipped:
         flipped["mech_power_mw"] = -flipped["mech_power_mw"]
     raw = isc.score(flipped, UNIT_KD8, name="trace.csv").to_dict()["cases"][0]
-    warn = [c for c in raw["data_quality"]["checks"] if c["check"] == "power sign"]
+    warn = [c for c in raw["data_quality"]["checks"] if c["check"] == "power direction"]
     assert warn and warn[0]["status"] == "warn" and "--power-sign consumption" in warn[0]["detail"], warn
     got = isc.score(flipped, UNIT_KD8, RAMP, name="trace.csv", power_sign="consumption").to_dict()["cases"][0]
     assert got["windows"] == want["windows"]

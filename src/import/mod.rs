@@ -329,8 +329,8 @@ impl PowerSign {
     /// Parses `generation` or `consumption` (`--power-sign`).
     pub fn parse(s: &str) -> Result<Self> {
         match s.trim().to_ascii_lowercase().as_str() {
-            "generation" | "generator" | "injection" => Ok(Self::Generation),
-            "consumption" | "load" => Ok(Self::Consumption),
+            "generation" => Ok(Self::Generation),
+            "consumption" => Ok(Self::Consumption),
             other => Err(Error::Usage(format!(
                 "--power-sign: `{other}` is neither `generation` (power injected into the grid is positive, \
                  the default) nor `consumption` (power drawn from the grid is positive)"
@@ -338,24 +338,28 @@ impl PowerSign {
         }
     }
 
-    /// Applies the convention to imported columns: consumption-positive power (and mechanical
-    /// power) negated, and named in `checks`.
+    /// Applies the convention to imported columns: consumption-positive power negated, with the
+    /// further channels that hold a power in the trace's own names (`…_mw`, `…_mvar`: mechanical
+    /// power, a station's per-unit powers, the reactive power of a three-phase record), and every
+    /// column negated named in `checks`.
     fn apply(self, mut c: Columns, checks: &mut Vec<QualityCheck>) -> Columns {
         if self == Self::Consumption {
             let flip = |v: &mut Vec<f64>| v.iter_mut().for_each(|x| *x = -*x + 0.0);
             flip(&mut c.power_mw);
+            let mut negated = vec![format!("`{}`", c.names[1])];
             for (name, v) in &mut c.extra {
-                if name == ch::MECH_POWER_MW {
+                if name.ends_with("_mw") || name.ends_with("_mvar") {
                     flip(v);
+                    negated.push(format!("`{name}`"));
                 }
             }
             checks.push(QualityCheck {
                 check: "power sign".into(),
                 status: inertia_metrics::QualityStatus::Pass,
                 detail: format!(
-                    "`{}` counts power drawn from the grid as positive (--power-sign consumption): negated, so \
-                     that ΔP > 0 is power injected into the grid",
-                    c.names[1]
+                    "the record counts power drawn from the grid as positive (--power-sign consumption): {} \
+                     negated, so that ΔP > 0 is power injected into the grid",
+                    negated.join(", ")
                 ),
             });
         }

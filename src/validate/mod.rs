@@ -294,6 +294,7 @@ pub fn validate(req: &ValidateRequest) -> Result<Validation> {
     let onset = events[0].onset_s;
     let from = (onset - PRE_EVENT_S).max(t[0]);
     let p0 = mean_over(&t, trace.power_mw(), from, onset).unwrap_or(trace.power_mw()[0]);
+    operating_point_sign(req, &unit, rec, p0, (from, onset))?;
     let mut doc = unit_doc.clone();
     set_key(&mut doc, "initial_power_mw", p0)?;
     let mut s0 = None;
@@ -475,6 +476,34 @@ fn set_key(doc: &mut toml::Value, key: &str, v: f64) -> Result<()> {
 
 /// A replay that cannot run (the unit at the recording's operating point is invalid, or the
 /// simulation diverges), named with both files.
+/// The replay starts the unit at the recorded operating point `p0` (the mean over `span`); one of
+/// the other sign than the unit file's (a pump's recorder counting consumption as positive, or
+/// the other way round) would be refused as the unit file's own value, so it is named as the
+/// recording's, with the flag that turns it.
+fn operating_point_sign(req: &ValidateRequest, unit: &UnitFile, rec: &Path, p0: f64, span: (f64, f64)) -> Result<()> {
+    let material = |p: f64| p.abs() >= 0.05 * unit.rated_power_mw;
+    if !(material(p0) && material(unit.initial_power_mw) && p0.signum() != unit.initial_power_mw.signum()) {
+        return Ok(());
+    }
+    let other = match req.import.power_sign {
+        crate::import::PowerSign::Generation => "consumption",
+        crate::import::PowerSign::Consumption => "generation",
+    };
+    Err(replay_error(
+        &req.unit_path,
+        rec,
+        &format!(
+            "the recording's pre-event power, {} MW from {} s to {} s, has the opposite sign of the unit file's \
+             initial_power_mw ({} MW): the replay cannot start the unit there; if the recording counts power the \
+             other way round (a pump or a charging store), validate it with --power-sign {other}",
+            num(p0),
+            num(span.0),
+            num(span.1),
+            num(unit.initial_power_mw)
+        ),
+    ))
+}
+
 fn replay_error(unit: &Path, rec: &Path, message: &str) -> Error {
     Error::Scoring {
         context: format!("`{}` replayed on `{}`", unit.display(), rec.display()),

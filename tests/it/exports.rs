@@ -418,7 +418,7 @@ fn a_ten_minute_recording_scores_like_run_on_its_steepest_event() {
 /// them dp_ratio 4–5 % apart (on these draws; 3.9 % on a fourth), so the score is more than 2 %
 /// off for one of the two. The held-back
 /// reading `score` uses (each sample stands for the second that ends at it) is the exact one for
-/// the unit without lag: within 0.5 % of its `run` on every draw. A real unit's lag inside each
+/// the unit without lag: within 0.01 % of its `run` on every draw. A real unit's lag inside each
 /// second (0.1 s for the bundled DFIM and machine, 0.2 s for the grid-forming battery) is in
 /// `run`'s mean and not in the samples: that is the +1.2 to +1.9 % of the must-show at 1/s.
 #[test]
@@ -466,7 +466,7 @@ fn at_one_sample_a_second_a_late_unit_and_a_prompt_one_leave_the_same_record() {
             0.98 * hi > 1.02 * lo,
             "seed {seed}: run's dp_ratio {ra} (prompt) and {rb} (late): one score could be within 2 % of both"
         );
-        // The record itself, scored without a profile: the prompt unit's run within 0.5 %.
+        // The record itself, scored without a profile: the prompt unit's run within 0.01 %.
         let mut csv = String::from("time_s,frequency_hz,power_mw\n");
         for s in 0..=600 {
             let _ = writeln!(csv, "{},{},{}", t[s * 1000], f[s * 1000], prompt[s * 1000]);
@@ -479,7 +479,7 @@ fn at_one_sample_a_second_a_late_unit_and_a_prompt_one_leave_the_same_record() {
         );
         assert!(code < 2, "seed {seed}: {err}");
         let got = window_over(&sc.unwrap()["cases"][0], a.start_s + 0.5)["dp_ratio"].as_f64().unwrap();
-        assert!(rel(got, ra) < 0.005, "seed {seed}: the record scores {got}, the prompt unit's run {ra}");
+        assert!(rel(got, ra) < 1e-4, "seed {seed}: the record scores {got}, the prompt unit's run {ra}");
     }
 }
 

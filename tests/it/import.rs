@@ -374,6 +374,58 @@ fn simulate_then_score_gives_the_metrics_of_run() {
     }));
 }
 
+/// The data-quality check of `scores.json`'s first case named `name`.
+fn quality_check(sc: &Value, name: &str) -> Option<Value> {
+    sc["cases"][0]["data_quality"]["checks"].as_array().unwrap().iter().find(|c| c["check"] == name).cloned()
+}
+
+/// A turbine that answers backwards at the unit file's operating point (its power mirrored about
+/// the pre-event level) gets no advice to turn the sign, since its pre-event power agrees with
+/// the file; and `--power-sign consumption`, which would make it pass, gets a warning of its own.
+#[test]
+fn a_turbine_answering_backwards_gets_no_advice_to_turn_the_sign() {
+    let dir = tempdir();
+    let check = |sc: &Value| quality_check(sc, "power direction");
+    let turbine = bundled("units/frades2-fixed-speed.toml");
+    let gen = dir.path().join("gen.csv");
+    bin()
+        .args(["simulate", "--unit"])
+        .arg(&turbine)
+        .arg("--profile")
+        .arg(bundled("profiles/rocof-1hz-1s.toml"))
+        .arg("--out")
+        .arg(&gen)
+        .assert()
+        .code(0);
+    let text = std::fs::read_to_string(&gen).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let col = header.split(',').position(|h| h == "power_mw").unwrap();
+    let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(str::to_owned).collect()).collect();
+    let p0: f64 = rows[0][col].parse().unwrap();
+    let mut mirrored = header.to_owned() + "\n";
+    for mut r in rows {
+        let p: f64 = r[col].parse().unwrap();
+        r[col] = format!("{}", 2.0 * p0 - p);
+        mirrored += &(r.join(",") + "\n");
+    }
+    let rev = dir.path().join("reversed.csv");
+    std::fs::write(&rev, mirrored).unwrap();
+    let t = turbine.to_str().unwrap();
+    let (code, _, _, sc) =
+        score(&["--trace", rev.to_str().unwrap(), "--unit", t, "--format", "json"], &dir.path().join("e"));
+    assert_eq!(code, 1);
+    let sc = sc.unwrap();
+    assert!(sc["cases"][0]["windows"].as_array().unwrap().iter().all(|w| num(&w["dp_ratio"]).unwrap() < -0.5));
+    assert!(check(&sc).is_none(), "a reversed response is not a reversed sign: {:?}", check(&sc));
+    let (_, _, _, sc) = score(
+        &["--trace", rev.to_str().unwrap(), "--unit", t, "--format", "json", "--power-sign", "consumption"],
+        &dir.path().join("f"),
+    );
+    let warn = check(&sc.unwrap()).expect("the flag contradicts the file's operating point");
+    assert!(warn["detail"].as_str().unwrap().contains("read with --power-sign consumption"), "{warn}");
+}
+
 /// A pump's recorder that counts consumption as positive: scored as it is, every window's
 /// dp_ratio is negative and the data-quality checks say which flag turns the sign; scored with
 /// `--power-sign consumption` it gives exactly the windows of the same record in the trace's own
@@ -410,14 +462,8 @@ fn a_pump_record_counting_consumption_positive_is_named_and_turned() {
     let rec = dir.path().join("pump.csv");
     std::fs::write(&rec, pump).unwrap();
     let u = unit.to_str().unwrap();
-    let check = |sc: &Value| -> Option<Value> {
-        sc["cases"][0]["data_quality"]["checks"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|c| c["check"] == "power sign")
-            .cloned()
-    };
+    let named = quality_check;
+    let check = |sc: &Value| quality_check(sc, "power direction");
 
     let (truth_code, _, _, truth) =
         score(&["--trace", sim.to_str().unwrap(), "--unit", u, "--format", "json"], &dir.path().join("a"));
@@ -435,7 +481,12 @@ fn a_pump_record_counting_consumption_positive_is_named_and_turned() {
     let warn = check(&raw).expect("a power-sign warning");
     assert_eq!(warn["status"], "warn");
     let detail = warn["detail"].as_str().unwrap();
-    assert!(detail.contains("--power-sign consumption") && detail.contains("opposes"), "{detail}");
+    assert!(
+        detail.contains("--power-sign consumption")
+            && detail.contains("opposes")
+            && detail.contains("opposite sign of the unit file's initial_power_mw"),
+        "{detail}"
+    );
 
     let (code, _, _, turned) = score(
         &["--trace", rec.to_str().unwrap(), "--unit", u, "--format", "json", "--power-sign", "consumption"],
@@ -445,9 +496,11 @@ fn a_pump_record_counting_consumption_positive_is_named_and_turned() {
     let turned = turned.unwrap();
     assert_eq!(turned["cases"][0]["windows"], truth["cases"][0]["windows"]);
     assert_eq!(turned["cases"][0]["verdicts"], truth["cases"][0]["verdicts"]);
-    let named = check(&turned).expect("the flag is recorded");
-    assert_eq!(named["status"], "pass");
-    assert!(named["detail"].as_str().unwrap().contains("`power_mw`"), "{named}");
+    assert!(check(&turned).is_none(), "{:?}", check(&turned));
+    let flag = named(&turned, "power sign").expect("the flag is recorded");
+    assert_eq!(flag["status"], "pass");
+    let detail = flag["detail"].as_str().unwrap();
+    assert!(detail.contains("`power_mw`, `mech_power_mw`"), "{detail}");
 
     let (code, _, err, _) =
         score(&["--trace", rec.to_str().unwrap(), "--unit", u, "--power-sign", "load-positive"], &dir.path().join("d"));

@@ -93,8 +93,8 @@ fn kd8(replace: &[(&str, &str)]) -> String {
 }
 
 /// A recording that counts consumption as positive validates with `power_sign` consumption
-/// exactly as the same recording in the trace's convention (same errors, same τ), and fails
-/// without it.
+/// exactly as the same recording in the trace's convention (same errors, same τ); without it
+/// the replay is refused naming the recording's pre-event power and the flag.
 #[test]
 fn a_consumption_positive_recording_validates_with_its_sign() {
     let c = case(&kd8(&[]), 50.0, false);
@@ -109,7 +109,12 @@ fn a_consumption_positive_recording_validates_with_its_sign() {
     let want = validate::validate(&request(&u, &c.rec, &[], 5e-3)).unwrap();
     assert!(want.pass, "{:?}", want.failures);
     let mut req = request(&u, &rec, &[], 5e-3);
-    assert!(validate::validate(&req).map_or(true, |v| !v.pass), "the negated recording must not validate as it is");
+    let err = validate::validate(&req).map(|v| v.pass).expect_err("a replay from the wrong sign").to_string();
+    assert!(
+        err.contains("has the opposite sign of the unit file's initial_power_mw")
+            && err.contains("validate it with --power-sign consumption"),
+        "{err}"
+    );
     req.import.power_sign = import::PowerSign::Consumption;
     let got = validate::validate(&req).unwrap();
     assert!(got.pass, "{:?}", got.failures);
