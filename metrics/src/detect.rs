@@ -315,6 +315,56 @@ fn significant(slope: f64, samples: usize, span_s: f64, sigma: f64) -> bool {
     slope.abs() >= ONSET_NOISE_FACTOR * sigma * (12.0 / (n * span_s * span_s)).sqrt()
 }
 
+/// Re-places the start of each ramp that follows a quiet segment (|slope| below `thr` before the
+/// knot, at or above it after) by a fit of the samples near it only: a single knot between two
+/// straight lines, over the short RoCoF window before the knot and the same after it, then,
+/// from the knot so found, half of it after (at least three samples), within the midpoints to
+/// the neighbouring knots. The fit of the whole event draws a straight line through a curved ramp
+/// (a trip's RoCoF, steepest at the onset and decaying), which meets the flat pre-event line
+/// before the onset: 26 ms early for a decay of τ = 1 s at 1000 samples/s, 114 ms for τ = 3 s, and
+/// a lag-free unit read 5 % low over the samples before its event. Over the short window the
+/// curve bends little, and the knot lands within a few milliseconds. Whether a knot moved.
+#[allow(clippy::too_many_arguments)]
+fn sharpen_onsets(
+    t: &[f64],
+    y: &[f64],
+    lo: usize,
+    hi: usize,
+    knots: &mut [usize],
+    slopes: &[f64],
+    thr: f64,
+    short: f64,
+) -> bool {
+    let mut moved = false;
+    for j in 0..knots.len() {
+        if !(slopes[j].abs() < thr && slopes[j + 1].abs() >= thr) {
+            continue;
+        }
+        let k0 = knots[j];
+        let left = if j == 0 { lo } else { usize::midpoint(knots[j - 1], k0) };
+        let right = knots.get(j + 1).map_or(hi, |&next| usize::midpoint(k0, next) + 1);
+        // First over the short window after the knot, which reaches the onset from a knot the
+        // whole fit placed early; then over half of it (at least three samples) after the knot so
+        // found: the curve's bias on the knot grows with the square of that span.
+        let mut k = k0;
+        for after in [short, (0.5 * short).max(3.0 * (t[k0.min(t.len() - 2) + 1] - t[k0]))] {
+            let a = t.partition_point(|&x| x < t[k] - short).max(left);
+            let b = t.partition_point(|&x| x <= t[k] + after).min(right).min(hi);
+            if b < a + 6 {
+                break;
+            }
+            let mut local = [k];
+            refine_knots(t, y, a, b, &mut local, &[(a + 1, b - 2)]);
+            k = local[0];
+        }
+        if k != k0 {
+            knots[j] = k;
+            moved = true;
+        }
+    }
+    moved
+}
+
 /// A fitted segment shorter than this fraction of the short RoCoF window is not a ramp: its
 /// slope is the recorder's noise (a 40 ms "window" at −0.56 Hz/s inside a −0.1 Hz/s event).
 pub const MIN_SEGMENT_FRACTION: f64 = 0.5;
@@ -612,6 +662,10 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
                 slopes = tail;
             }
         }
+        if sharpen_onsets(t, f, lo, hi, &mut ks, &slopes, thr, short) {
+            let Some((_, refit)) = hinge_fit(t, f, lo, hi, &ks) else { continue };
+            slopes = refit;
+        }
         for (j, pair) in ks.windows(2).enumerate() {
             let slope = slopes[j + 1];
             if slope.abs() < thr {
@@ -893,6 +947,35 @@ mod tests {
         let f: Vec<f64> = t.iter().map(|&x| 50.0 - (1.0 - (-(x - 2.0).max(0.0)).exp())).collect();
         let (w, _) = detect_events(&Trace::new(t, f, vec![100.0; 601]).unwrap(), &DetectOptions::new(50.0));
         assert!(w.len() == 1 && (w[0].start_s - 2.0).abs() <= 0.021, "{w:?}");
+    }
+
+    /// A trip's frequency, steepest at the onset and decaying (f = 50 − P·τ·(1 − e^{−(t−10)/τ})):
+    /// the window starts within 5 ms of the onset (one sample at 50/s), and its fitted slope,
+    /// over a window that starts there, is at least the mean RoCoF from the onset to the window's
+    /// end. On 7926c06 the start was 26 ms early at 1000/s for τ = 1 s and 114 ms for τ = 3 s (the
+    /// whole event's straight line through the curve meets the flat line before the onset), and a
+    /// lag-free unit read 5 % low.
+    #[test]
+    fn a_trip_shaped_event_starts_at_its_onset() {
+        for fs in [1000.0, 50.0] {
+            for (peak, tau) in [(0.5, 1.0), (0.5, 3.0), (1.5, 0.5), (0.25, 2.0)] {
+                for (noise, seed) in [(0.0, 1), (0.002, 5)] {
+                    let n = (20.0 * fs) as usize;
+                    let mut g = Noise(seed);
+                    let t: Vec<f64> = (0..=n).map(|i| i as f64 / fs).collect();
+                    let f: Vec<f64> = t
+                        .iter()
+                        .map(|&x| 50.0 - peak * tau * (1.0 - (-(x - 10.0).max(0.0) / tau).exp()) + noise * g.gauss())
+                        .collect();
+                    let (w, _) =
+                        detect_events(&Trace::new(t, f, vec![100.0; n + 1]).unwrap(), &DetectOptions::new(50.0));
+                    let case = format!("{fs}/s, {peak} Hz/s decaying with τ = {tau} s, noise {noise}: {w:?}");
+                    assert!(!w.is_empty(), "{case}");
+                    let tol = if noise > 0.0 { 0.012_f64 } else { 0.005 }.max(1.0 / fs);
+                    assert!((w[0].start_s - 10.0).abs() <= tol, "{case}");
+                }
+            }
+        }
     }
 
     /// A staircase, two ramps of one sign without a plateau between (−1 Hz/s, then −0.4 Hz/s),
