@@ -195,13 +195,17 @@ pub fn score_trace(
         .map(|(w, b)| {
             let mut s = score_window(trace, unit, b, w, &opts);
             if b.start_s != base.start_s {
+                use inertia_metrics::window::{EVENT_SEPARATION_S, EVENT_SETTLE_S};
                 s.notes.push(format!(
-                    "ΔP from this event's own pre-event reference, {} s to {} s ({} MW): it starts {} s or more \
-                     after the previous window",
+                    "ΔP from the pre-event reference of the event this window belongs to, {} s to {} s ({} MW), \
+                     not from the first event's: a window opens an event {} s or more after the previous window, \
+                     or {} s or more after it once its event's reference is {} s old",
                     num(b.start_s),
                     num(b.end_s),
                     num(b.power_mw),
-                    num(inertia_metrics::window::EVENT_SEPARATION_S)
+                    num(EVENT_SEPARATION_S),
+                    num(EVENT_SETTLE_S),
+                    num(EVENT_SEPARATION_S)
                 ));
             }
             s

@@ -405,29 +405,52 @@ const ONSET_LOOK_S: f64 = 2.0;
 /// closer than this (a down-then-up ramp, a ramp after a hold) share the first one's reference.
 pub const EVENT_SEPARATION_S: f64 = 30.0;
 
+/// A reference is at most [`EVENT_SEPARATION_S`] older than the windows it serves, where the
+/// record lets a fresh one be taken: a window that starts that long after its event's first one,
+/// after a quiet gap of this long or more since the previous window ends (the last response has
+/// settled and 0.5 s of steady record lies before it), s, opens a new event. A chain of small
+/// ramps every 20 s no longer carries the first event's operating point on for minutes (a unit
+/// redispatched by 20 MW in between read τ_eff 12.8 for 7.9). Windows without such a gap (a
+/// down-then-up ramp, an oscillation) stay one event however long.
+pub const EVENT_SETTLE_S: f64 = 5.0;
+
 /// The pre-event reference of each window (in the order given): windows are grouped into events
 /// (a gap of [`EVENT_SEPARATION_S`] or more between one's end and the next's start opens a new
-/// one) and each event gets the [`baseline`] of its own windows.
+/// one, and so does a gap of [`EVENT_SETTLE_S`] or more once the event's first window started
+/// [`EVENT_SEPARATION_S`] or more before) and each event gets the [`baseline`] of its own windows.
 pub fn event_baselines(trace: &Trace, windows: &[Window]) -> Result<Vec<Baseline>, BaselineError> {
     if windows.is_empty() {
         return Err(BaselineError::NoWindows);
     }
     let mut order: Vec<usize> = (0..windows.len()).collect();
     order.sort_by(|&a, &b| windows[a].start_s.total_cmp(&windows[b].start_s));
-    let mut groups: Vec<Vec<usize>> = Vec::new();
+    // Each group with whether it was opened only because its event's reference had grown old.
+    let mut groups: Vec<(Vec<usize>, bool)> = Vec::new();
     let mut end = f64::NEG_INFINITY;
+    let mut first = f64::NEG_INFINITY;
     for i in order {
         let w = windows[i];
-        if groups.is_empty() || w.start_s - end >= EVENT_SEPARATION_S {
-            groups.push(Vec::new());
+        let gap = w.start_s - end;
+        let stale = w.start_s - first >= EVENT_SEPARATION_S && gap >= EVENT_SETTLE_S;
+        if groups.is_empty() || gap >= EVENT_SEPARATION_S || stale {
+            groups.push((Vec::new(), groups.is_empty() || gap < EVENT_SEPARATION_S));
+            first = w.start_s;
         }
         end = end.max(w.end_s);
-        groups.last_mut().expect("pushed above").push(i);
+        groups.last_mut().expect("pushed above").0.push(i);
     }
     let mut out: Vec<Option<Baseline>> = vec![None; windows.len()];
-    for g in groups {
+    let mut previous: Option<Baseline> = None;
+    for (k, (g, renewed)) in groups.into_iter().enumerate() {
         let ws: Vec<Window> = g.iter().map(|&i| windows[i]).collect();
-        let b = baseline(trace, &ws)?;
+        // A reference renewed for its age that cannot be taken (no quiet onset before the window)
+        // gives way to the one it would have renewed.
+        let b = match (baseline(trace, &ws), previous) {
+            (Ok(b), _) => b,
+            (Err(_), Some(p)) if renewed && k > 0 => p,
+            (Err(e), _) => return Err(e),
+        };
+        previous = Some(b);
         for i in g {
             out[i] = Some(b);
         }
@@ -995,7 +1018,7 @@ mod tests {
 
     /// Two dips 100 s apart, the unit's operating point moved 5 MW in between: each event is
     /// measured from the operating point just before it; a ramp 10 s after another shares its
-    /// reference.
+    /// reference, one 35 s after its event's first and after a quiet gap gets its own.
     #[test]
     fn each_event_of_a_long_record_has_its_own_reference() {
         let t: Vec<f64> = (0..=20_000).map(|i| f64::from(i) * 0.01).collect();
@@ -1008,6 +1031,17 @@ mod tests {
         assert_eq!(b[0], b[1]);
         assert!((b[0].power_mw - 280.0).abs() < 1e-9 && (b[2].power_mw - 285.0).abs() < 1e-9, "{b:?}");
         assert!(b[2].end_s < 120.0 && b[2].end_s > 118.0, "{b:?}");
+        // A window 35 s after its event's first and 14 s after the last: its reference is
+        // renewed, where the record has an onset before it (the second dip)...
+        let f: Vec<f64> = tr.time_s().iter().map(|&x| 50.0 + dip(x, 20.0) + dip(x, 55.0)).collect();
+        let p: Vec<f64> = tr.time_s().iter().map(|&x| if x < 45.0 { 280.0 } else { 283.0 }).collect();
+        let tr2 = Trace::new(tr.time_s().to_vec(), f, p).unwrap();
+        let b = event_baselines(&tr2, &[w(20.0), w(40.0), w(55.0)]).unwrap();
+        assert_eq!(b[0], b[1]);
+        assert!((b[2].power_mw - 283.0).abs() < 1e-9 && b[2].end_s > 53.0, "{b:?}");
+        // ...and kept where it has none (the frequency flat before the window).
+        let b = event_baselines(&tr, &[w(20.0), w(40.0), w(55.0)]).unwrap();
+        assert!(b[0] == b[1] && b[1] == b[2], "{b:?}");
     }
 
     /// A 1 sample/s record: the frequency flat until 20 s, then falling 0.2 Hz/s; the unit's

@@ -10,6 +10,7 @@ use inertia_metrics::window::{baseline, Baseline};
 use inertia_metrics::{score_window, ScoreOptions, Thresholds, Trace, Window, WindowKind};
 use inertia_score::runner;
 use serde_json::Value;
+use std::fmt::Write as _;
 use std::path::Path;
 
 fn bin() -> assert_cmd::Command {
@@ -627,4 +628,53 @@ fn a_speed_not_measured_fails_its_verdicts() {
     let notes = case["windows"][0]["notes"].as_array().unwrap();
     assert!(notes.iter().any(|n| n.as_str().unwrap().contains("no speed measured")), "{notes:?}");
     assert!(verdicts.iter().filter(|v| v["pass"] == false).all(|v| v["value"].is_null()), "{verdicts:?}");
+}
+
+/// A chain of events: a −0.5 Hz/s drop at 100 s, ±0.15 Hz/s ramps every 20 s from 120 to 380 s,
+/// the unit redispatched from 280 to 300 MW between 200 and 300 s, and another −0.5 Hz/s drop at
+/// 400 s; the unit answers every ramp with τ·RoCoF exactly. Every window away from the
+/// redispatch reads the unit's τ_eff, and the last drop's reference is taken at most 30 s before
+/// it, not before the first. Failed on 50ee81e:
+/// every window within 30 s of the previous one shared the reference of 99 s, and the last drop
+/// read τ_eff 12.8 for 7.9 (the small ramps after the redispatch −8.8).
+#[test]
+fn a_chain_of_events_does_not_carry_the_first_reference_on_for_minutes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (tau, pr, f0) = (7.9, 400.0, 50.0);
+    let mut ramps: Vec<(f64, f64)> = vec![(100.0, -0.5)];
+    for (k, start) in (120..=380).step_by(20).enumerate() {
+        ramps.push((f64::from(start), if k % 2 == 0 { 0.15 } else { -0.15 }));
+    }
+    ramps.push((400.0, -0.5));
+    let rocof = |x: f64| ramps.iter().filter(|(s, _)| x >= *s && x < s + 1.0).map(|(_, r)| r).sum::<f64>();
+    let dev = |x: f64| ramps.iter().map(|(s, r)| r * (x - s).clamp(0.0, 1.0)).sum::<f64>();
+    let mut csv = String::from("time_s,frequency_hz,power_mw\n");
+    for i in 0..=(450 * 50) {
+        let x = f64::from(i) / 50.0;
+        let dispatch = 280.0 + 20.0 * ((x - 200.0) / 100.0).clamp(0.0, 1.0);
+        let p = dispatch - tau * rocof(x) / f0 * pr;
+        let _ = writeln!(csv, "{x},{},{p}", f0 + dev(x));
+    }
+    let rec = dir.path().join("chain.csv");
+    std::fs::write(&rec, csv).unwrap();
+    let unit = bundled("units/frades2-fixed-speed.toml");
+    let (code, err, sc) = score_cli(
+        &["--trace", rec.to_str().unwrap(), "--unit", unit.to_str().unwrap(), "--format", "json"],
+        &dir.path().join("o"),
+    );
+    assert!(code < 2, "{err}");
+    let sc = sc.unwrap();
+    let windows = sc["cases"][0]["windows"].as_array().unwrap();
+    assert_eq!(windows.len(), ramps.len(), "{windows:?}");
+    // Outside the redispatch and the 30 s after it (a reference up to 30 s old reads what the
+    // unit was redispatched by since), every window reads the unit's τ.
+    for w in windows {
+        let (start, t) = (w["start_s"].as_f64().unwrap(), w["tau_eff_s"].as_f64().unwrap());
+        if !(200.0..340.0).contains(&start) {
+            assert!((t / tau - 1.0).abs() < 0.02, "window at {start} s: τ_eff {t}");
+        }
+    }
+    let last = windows.last().unwrap();
+    let note = last["notes"].as_array().unwrap().iter().filter_map(Value::as_str).find(|n| n.contains("reference"));
+    assert!(note.is_some_and(|n| n.contains("not from the first event's")), "{last}");
 }
