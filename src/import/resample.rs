@@ -30,6 +30,9 @@ use inertia_metrics::{QualityCheck, QualityStatus, Trace};
 pub const UNIFORM_TOLERANCE: f64 = 0.1;
 /// A step longer than this multiple of the median is a gap of a change-only export: held.
 pub const HOLD_GAP_FACTOR: f64 = 100.0;
+/// A step longer than this multiple of the median, and not held, is a gap of missing samples (a
+/// recorder's lost packets): interpolated, and the `resampling` check a warning.
+pub const LOST_GAP_FACTOR: f64 = 5.0;
 /// The default grid is no finer than this, s (the simulator's own step; every metric's box).
 pub const MIN_DEFAULT_STEP_S: f64 = 1e-3;
 /// The default grid holds at most this many samples (its step grows for longer records).
@@ -215,12 +218,33 @@ pub fn apply(trace: &Trace, locator: &Locator, rule: Resample) -> Result<Option<
         ),
         None => format!("0 gaps longer than {HOLD_GAP_FACTOR} × the median step held"),
     };
+    // Samples missing from a recorder's record (lost packets): gaps interpolated over more than
+    // a few steps are not measured values, and the check says so as a warning.
+    let lost: Vec<usize> = (0..n - 1).filter(|&i| !hold(i) && t[i + 1] - t[i] > LOST_GAP_FACTOR * h).collect();
+    let lost_text = lost
+        .iter()
+        .copied()
+        .max_by(|&a, &b| (t[a + 1] - t[a]).total_cmp(&(t[b + 1] - t[b])))
+        .map(|g| {
+            format!(
+                "; {} gap(s) of more than {LOST_GAP_FACTOR} × the median step interpolated linearly (samples missing \
+                 from the record: the values across them are not measured, and a window over one scores them), the \
+                 longest {} s from {} s ({}) to {} s ({})",
+                lost.len(),
+                num(t[g + 1] - t[g]),
+                num(t[g]),
+                locator.describe(g),
+                num(t[g + 1]),
+                locator.describe(g + 1)
+            )
+        })
+        .unwrap_or_default();
     let check = QualityCheck {
         check: "resampling".into(),
-        status: QualityStatus::Pass,
+        status: if lost.is_empty() { QualityStatus::Pass } else { QualityStatus::Warn },
         detail: format!(
             "{n} rows {} (steps {} s to {} s, median {} s) resampled by {how} onto a uniform {} s grid from {} s to {} \
-             s ({m} samples): linear between rows, {held_text}",
+             s ({m} samples): linear between rows, {held_text}{lost_text}",
             if uniform { "uniform" } else { "not uniform" },
             num(lo),
             num(hi),
@@ -262,6 +286,33 @@ mod tests {
         assert_eq!(nice_up(0.0021), 0.005);
     }
 
+    /// Lost packets: a 30 frames/s record with 1.03 s of frames missing is interpolated across the
+    /// gap, and the check is a warning that names it (it passed with no word on a951ac8, and a
+    /// window over the gap was scored on interpolated values); a change-only export's holds and a
+    /// gap of a few frames are no warning.
+    #[test]
+    fn lost_samples_interpolated_over_more_than_five_steps_are_a_warning() {
+        let mut t: Vec<f64> = (0..3600).map(|i| f64::from(i) / 30.0).collect();
+        t.retain(|&x| !(60.31..61.33).contains(&x));
+        let n = t.len();
+        let tr = Trace::new(t.clone(), vec![50.0; n], vec![100.0; n]).unwrap();
+        let r = apply(&tr, &loc(n), Resample::Auto).unwrap().unwrap();
+        assert_eq!(r.check.status, QualityStatus::Warn, "{}", r.check.detail);
+        assert!(
+            r.check.detail.contains("1 gap(s) of more than 5 × the median step interpolated linearly")
+                && r.check.detail.contains("the longest 1.03333 s from 60.3 s"),
+            "{}",
+            r.check.detail
+        );
+        // Three frames missing: interpolated without a warning.
+        let mut t: Vec<f64> = (0..3600).map(|i| f64::from(i) / 30.0).collect();
+        t.retain(|&x| !(60.31..60.42).contains(&x));
+        let n = t.len();
+        let tr = Trace::new(t, vec![50.0; n], vec![100.0; n]).unwrap();
+        let r = apply(&tr, &loc(n), Resample::Auto).unwrap().unwrap();
+        assert_eq!(r.check.status, QualityStatus::Pass, "{}", r.check.detail);
+    }
+
     /// A change-only export: rows at 0, then a dense variable-step event, then 100 s. The first
     /// value is held to the event, the dense part is linear, the last row held to the end.
     #[test]
@@ -290,6 +341,7 @@ mod tests {
         assert!((at(20.1) - (50.0 - 0.05)).abs() < 1e-12, "linear between dense rows");
         assert_eq!(at(60.0), last, "held after the last change");
         assert_eq!(r.check.check, "resampling");
+        assert_eq!(r.check.status, QualityStatus::Pass, "holds are what a change-only export means");
         assert!(r.check.detail.contains("not uniform"), "{}", r.check.detail);
         assert!(
             r.check.detail.contains("uniform 0.002 s grid from 0 s to 100 s (50001 samples)"),
