@@ -735,6 +735,30 @@ fn safe_id(path: &Path) -> String {
     }
 }
 
+/// The detected windows whose event has a pre-event reference, and the others as not scored with
+/// the reason; when no event has one, all of them (the scoring then says why).
+fn scorable(trace: &Trace, windows: Vec<Window>) -> (Vec<Window>, Vec<inertia_metrics::UnscoredWindow>) {
+    let each = inertia_metrics::window::event_baselines_each(trace, &windows);
+    if each.iter().all(Result::is_ok) || each.iter().all(Result::is_err) {
+        return (windows, Vec::new());
+    }
+    let mut keep = Vec::new();
+    let mut left = Vec::new();
+    for (w, b) in windows.into_iter().zip(each) {
+        match b {
+            Ok(_) => keep.push(w),
+            Err(e) => left.push(inertia_metrics::UnscoredWindow {
+                kind: w.kind,
+                start_s: w.start_s,
+                end_s: w.end_s,
+                rocof_hz_per_s: inertia_metrics::window::window_rocof(trace, &w),
+                reason: format!("no pre-event reference for this event: {e}"),
+            }),
+        }
+    }
+    (keep, left)
+}
+
 /// The scoring windows of a recording: the profile's, or the RoCoF events detected in it.
 fn recording_windows(
     req: &ScoreRequest,
@@ -887,6 +911,9 @@ fn score_with(req: &ScoreRequest, read: impl FnOnce(&Bases) -> Result<import::Im
     }
     let trace = imported.trace;
     let (windows, events, windows_from) = recording_windows(req, &trace, &unit, profile.as_ref())?;
+    // A detected event the record cannot score (no pre-event reference: it starts too close to
+    // the record's start) is listed as not scored, and the record's other events are scored.
+    let (windows, unscorable) = if profile.is_none() { scorable(&trace, windows) } else { (windows, Vec::new()) };
     // A three-phase recording leaves out the spans where its frequency is undefined (a dead bus):
     // no window may be scored across one.
     import::phasor::refuse_undefined(&imported.undefined, &windows, &req.trace_path)?;
@@ -896,6 +923,10 @@ fn score_with(req: &ScoreRequest, read: impl FnOnce(&Bases) -> Result<import::Im
     let thresholds = Thresholds { min_rocof_hz_per_s: req.min_rocof_hz_per_s, ..Thresholds::default() };
     let mut score = score_trace(&case_id, &trace, &decl, &profile_id, &windows, &thresholds)
         .map_err(|e| Error::Scoring { context: format!("`{}`", req.trace_path.display()), message: e.to_string() })?;
+    if !unscorable.is_empty() {
+        score.not_scored.extend(unscorable);
+        score.not_scored.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
+    }
     let mut checks = imported.checks;
     let pre_event = score.pre_event.map(|b| (b.start_s, b.end_s));
     checks.extend(quality::assess(&trace, &windows, pre_event, &declared_limits(&unit), &imported.locator));

@@ -422,6 +422,13 @@ pub fn event_baselines(trace: &Trace, windows: &[Window]) -> Result<Vec<Baseline
     if windows.is_empty() {
         return Err(BaselineError::NoWindows);
     }
+    event_baselines_each(trace, windows).into_iter().collect()
+}
+
+/// [`event_baselines`] window by window: each window gets its event's reference, or the reason
+/// its event has none (a record that starts too close to it), so that a caller scoring detected
+/// windows can leave out an event the record cannot score and keep the rest.
+pub fn event_baselines_each(trace: &Trace, windows: &[Window]) -> Vec<Result<Baseline, BaselineError>> {
     let mut order: Vec<usize> = (0..windows.len()).collect();
     order.sort_by(|&a, &b| windows[a].start_s.total_cmp(&windows[b].start_s));
     // Each group with whether it was opened only because its event's reference had grown old.
@@ -439,23 +446,25 @@ pub fn event_baselines(trace: &Trace, windows: &[Window]) -> Result<Vec<Baseline
         end = end.max(w.end_s);
         groups.last_mut().expect("pushed above").0.push(i);
     }
-    let mut out: Vec<Option<Baseline>> = vec![None; windows.len()];
+    let mut out: Vec<Option<Result<Baseline, BaselineError>>> = vec![None; windows.len()];
     let mut previous: Option<Baseline> = None;
     for (k, (g, renewed)) in groups.into_iter().enumerate() {
         let ws: Vec<Window> = g.iter().map(|&i| windows[i]).collect();
         // A reference renewed for its age that cannot be taken (no quiet onset before the window)
         // gives way to the one it would have renewed.
         let b = match (baseline(trace, &ws), previous) {
-            (Ok(b), _) => b,
-            (Err(_), Some(p)) if renewed && k > 0 => p,
-            (Err(e), _) => return Err(e),
+            (Ok(b), _) => Ok(b),
+            (Err(_), Some(p)) if renewed && k > 0 => Ok(p),
+            (Err(e), _) => Err(e),
         };
-        previous = Some(b);
+        if let Ok(b) = &b {
+            previous = Some(*b);
+        }
         for i in g {
-            out[i] = Some(b);
+            out[i] = Some(b.clone());
         }
     }
-    Ok(out.into_iter().map(|b| b.expect("every window is in a group")).collect())
+    out.into_iter().map(|b| b.expect("every window is in a group")).collect()
 }
 
 /// RMS of the residuals of `y` about its least-squares line over `[a, b]`.

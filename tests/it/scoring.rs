@@ -678,3 +678,48 @@ fn a_chain_of_events_does_not_carry_the_first_reference_on_for_minutes() {
     let note = last["notes"].as_array().unwrap().iter().filter_map(Value::as_str).find(|n| n.contains("reference"));
     assert!(note.is_some_and(|n| n.contains("not from the first event's")), "{last}");
 }
+
+/// A record whose first detected event starts 0.2 s in (too early for its 0.5 s pre-event
+/// reference) scores its other events and lists that one as not scored, with the reason. On
+/// e67e2e2 the whole record exited 2 ("too few pre-event samples") and hid the real event.
+#[test]
+fn an_event_too_early_for_its_reference_is_not_scored_and_the_rest_are() {
+    let dir = tempfile::tempdir().unwrap();
+    let (tau, pr, f0) = (7.9, 400.0, 50.0);
+    let ramps = [(0.2, 0.05, 0.6), (60.0, -0.5, 1.0)];
+    let rocof = |x: f64| ramps.iter().filter(|(s, _, l)| x >= *s && x < s + l).map(|(_, r, _)| r).sum::<f64>();
+    let dev = |x: f64| ramps.iter().map(|(s, r, l)| r * (x - s).clamp(0.0, *l)).sum::<f64>();
+    let mut csv = String::from("time_s,frequency_hz,power_mw\n");
+    for i in 0..=(120 * 50) {
+        let x = f64::from(i) / 50.0;
+        let _ = writeln!(csv, "{x},{},{}", f0 + dev(x), 280.0 - tau * rocof(x) / f0 * pr);
+    }
+    let rec = dir.path().join("early.csv");
+    std::fs::write(&rec, csv).unwrap();
+    let unit = bundled("units/frades2-fixed-speed.toml");
+    let (code, err, sc) = score_cli(
+        &[
+            "--trace",
+            rec.to_str().unwrap(),
+            "--unit",
+            unit.to_str().unwrap(),
+            "--format",
+            "json",
+            "--min-rocof",
+            "0.02",
+        ],
+        &dir.path().join("o"),
+    );
+    assert!(code < 2, "{err}");
+    let case = &sc.unwrap()["cases"][0];
+    let windows = case["windows"].as_array().unwrap();
+    assert_eq!(windows.len(), 1, "{windows:?}");
+    assert!((windows[0]["start_s"].as_f64().unwrap() - 60.0).abs() < 0.03, "{windows:?}");
+    assert!((windows[0]["tau_eff_s"].as_f64().unwrap() / tau - 1.0).abs() < 0.02, "{windows:?}");
+    let early = case["not_scored"].as_array().unwrap();
+    assert!(
+        early.iter().any(|w| w["start_s"].as_f64().unwrap() < 1.0
+            && w["reason"].as_str().unwrap().contains("no pre-event reference for this event")),
+        "{early:?}"
+    );
+}
