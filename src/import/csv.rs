@@ -294,18 +294,45 @@ fn column_names(first: &::csv::StringRecord, second: Option<&::csv::StringRecord
         .collect()
 }
 
-/// What a header of two rows made of the column names.
-fn two_rows_check(first: &::csv::StringRecord, second: &::csv::StringRecord, headers: &[String]) -> QualityCheck {
+/// What a header of two rows (on lines `first` and `second`) made of the column names.
+fn two_rows_check(first: u64, second: u64, headers: &[String]) -> QualityCheck {
     QualityCheck {
         check: "header".into(),
         status: QualityStatus::Pass,
         detail: format!(
-            "two header rows (line {} names the variables under line {}'s objects): the columns are named by \
-             the second (`object/variable` where it repeats): {}",
-            second.position().map_or(2, ::csv::Position::line),
-            first.position().map_or(1, ::csv::Position::line),
+            "two header rows (line {second} names the variables under line {first}'s objects): the columns are \
+             named by the second (`object/variable` where it repeats): {}",
             headers.join(", ")
         ),
+    }
+}
+
+/// Line numbers (from 1) of byte offsets in a text, for offsets asked in increasing order (a
+/// reader's records): each question counts the newlines since the last one.
+struct LineCounter<'a> {
+    bytes: &'a [u8],
+    at: std::cell::Cell<(usize, u64)>,
+}
+
+impl<'a> LineCounter<'a> {
+    fn new(text: &'a str) -> Self {
+        Self { bytes: text.as_bytes(), at: std::cell::Cell::new((0, 1)) }
+    }
+
+    /// The line of the record that starts at byte `offset` (the reader gives a CRLF record's
+    /// start at the previous line's `\n`, so line ends there are skipped first).
+    fn line_at(&self, offset: u64) -> u64 {
+        let mut offset = usize::try_from(offset).unwrap_or(usize::MAX).min(self.bytes.len());
+        while offset < self.bytes.len() && matches!(self.bytes[offset], b'\r' | b'\n') {
+            offset += 1;
+        }
+        let (mut byte, mut line) = self.at.get();
+        if offset < byte {
+            (byte, line) = (0, 1);
+        }
+        line += self.bytes[byte..offset].iter().fold(0, |n, &b| n + u64::from(b == b'\n'));
+        self.at.set((offset, line));
+        line
     }
 }
 
@@ -468,8 +495,13 @@ pub fn read_bytes(
         .flexible(true)
         .has_headers(false)
         .from_reader(text.as_bytes());
+    // Line numbers from the records' byte offsets: the csv reader's own count is one short on
+    // every line after the first of a CRLF file (Windows exports: a bad cell on line 501 was
+    // named as line 500).
+    let counter = LineCounter::new(text);
+    let line_of = |pos: Option<&::csv::Position>| pos.map_or(0, |p| counter.line_at(p.byte()));
     let record_error = |e: ::csv::Error| {
-        let line = e.position().map_or(0, ::csv::Position::line);
+        let line = line_of(e.position());
         parse_error(path, format!("line {line}: {e}"))
     };
     let mut records = reader.records();
@@ -485,7 +517,7 @@ pub fn read_bytes(
     let mut rows = Rows::new(n_cols);
     for rec in pending.into_iter().map(Ok).chain(records) {
         let rec = rec.map_err(record_error)?;
-        let line = rec.position().map_or(0, ::csv::Position::line) as usize;
+        let line = line_of(rec.position()) as usize;
         if rec.iter().all(str::is_empty) {
             continue;
         }
@@ -509,7 +541,7 @@ pub fn read_bytes(
     let Rows { values, not_numeric, lines, first_stamp, stamps, units_row } = rows;
     let mut checks = Vec::new();
     if let Some(second) = &second {
-        checks.push(two_rows_check(&first, second, &headers));
+        checks.push(two_rows_check(line_of(first.position()), line_of(second.position()), &headers));
     }
     let unit_of = column_units(opts, &mapped, &headers, units_row.as_ref(), &mut checks);
     let scale = |v: &[f64], k: f64| -> Vec<f64> { v.iter().map(|x| x * k).collect() };
@@ -565,6 +597,29 @@ mod tests {
         let p = dir.path().join("t.csv");
         std::fs::write(&p, text).unwrap();
         read(&p, opts, &BASES)
+    }
+
+    /// Line numbers are the file's, with CRLF line ends (Windows exports), a second header row, a
+    /// blank line and a comment line: on e67e2e2 every line after the first of a CRLF file was
+    /// named one too low (a bad cell on line 501 as line 500; "line 1 names the variables under
+    /// line 1's objects").
+    #[test]
+    fn line_numbers_are_the_files_with_crlf_and_two_header_rows() {
+        let opts = ImportOptions::default();
+        for end in ["\n", "\r\n"] {
+            let text =
+                ["time_s,frequency_hz,power_mw", "0,50,1", "", "# a comment", "1,50,1", "2,5x,1"].join(end) + end;
+            let e = read_str(&text, &opts).unwrap_err().to_string();
+            assert!(e.contains("line 6, column `frequency_hz`: `5x`"), "{end:?}: {e}");
+            let text =
+                ["Objects,Bus 1,Gen 1", "time_s,frequency_hz,power_mw", "0,50,1", "1,50,1", "2,50,1"].join(end) + end;
+            let (_, _, checks) = read_str(&text, &opts).unwrap();
+            let header = checks.iter().find(|c| c.check == "header").unwrap();
+            assert!(header.detail.contains("line 2 names the variables under line 1's objects"), "{end:?}: {header:?}");
+            let text = ["Objects,Bus 1,Gen 1", "time_s,frequency_hz,power_mw", "0,50,1", "1,5x,1"].join(end) + end;
+            let e = read_str(&text, &opts).unwrap_err().to_string();
+            assert!(e.contains("line 4, column `frequency_hz`"), "{end:?}: {e}");
+        }
     }
 
     #[test]
