@@ -151,11 +151,17 @@ impl Replay {
         if !problems.is_empty() {
             return Err(problems.iter().map(|p| format!("{}: {}", p.key, p.reason)).collect::<Vec<_>>().join("; "));
         }
+        // The replay's step is `--step`: a model's step check names the suite's key, which a
+        // validation has not.
+        let said = |p: &Problem| {
+            let key = if p.key == "suite.solver.step_s" { "--step" } else { p.key.as_str() };
+            format!("{key}: {}", p.reason)
+        };
         let mut model = build_case(&unit, &self.profile, self.step_s)
-            .map_err(|p| p.iter().map(|p| format!("{}: {}", p.key, p.reason)).collect::<Vec<_>>().join("; "))?;
+            .map_err(|p| p.iter().map(said).collect::<Vec<_>>().join("; "))?;
         let work = work_problems(model.as_ref(), &self.profile, self.step_s);
         if let Some(p) = work.first() {
-            return Err(format!("{}: {}", p.key, p.reason));
+            return Err(said(p));
         }
         let trace = simulate_model(model.as_mut(), &self.profile, self.step_s).map_err(|f| f.to_string())?;
         let at = |y: &[f64]| self.time_s.iter().map(|&t| interpolate(trace.time_s(), y, t)).collect::<Vec<_>>();

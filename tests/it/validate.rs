@@ -92,6 +92,19 @@ fn kd8(replace: &[(&str, &str)]) -> String {
     unit_text("frades2-dfim-kd8", replace)
 }
 
+/// A replay whose step is too long for the unit (the grid-following battery's 10 Hz PLL at the
+/// default 5 ms) names `--step`, the flag that sets it; it named `suite.solver.step_s`, a key no
+/// validation has.
+#[test]
+fn a_replay_step_too_long_for_the_unit_names_the_flag() {
+    let c = case(&unit_text("gfl-bess-si", &[]), 50.0, false);
+    let u = bundled("units/gfl-bess-si.toml");
+    let err =
+        validate::validate(&request(&u, &c.rec, &[], 5e-3)).map(|v| v.pass).expect_err("5 ms is too long").to_string();
+    assert!(err.contains("--step: step 0.005 s is too long for the 10 Hz PLL"), "{err}");
+    assert!(!err.contains("suite.solver"), "{err}");
+}
+
 /// A recording that counts consumption as positive validates with `power_sign` consumption
 /// exactly as the same recording in the trace's convention (same errors, same τ); without it
 /// the replay is refused naming the recording's pre-event power and the flag.
