@@ -500,12 +500,17 @@ fn local_rocof(t: &[f64], f: &[f64], range: std::ops::Range<usize>, a: f64, b: f
         sums[k + 1] = [s[0] + x, s[1] + y, s[2] + x * x, s[3] + x * y];
     }
     let ts = &t[lo..hi];
+    // A sample on the window's edge is in it, to a thousandth of a step: on a wall clock
+    // (t ≈ 1.8·10⁹ s) the times are rounded to 2.4·10⁻⁷ s, and an absolute 10⁻¹² s let the
+    // rounding decide which edge samples counted (the response time moved by 18 ms with the
+    // clock).
+    let tol = if n > 1 { 1e-3 * (ts[n - 1] - ts[0]) / (n - 1) as f64 } else { 0.0 }.max(1e-12);
     let mut out: Vec<f64> = (0..n)
         .map(|k| {
             let c = ts[k];
             let half = (0.5 * window_s).min(c - a).min(b - c);
-            let from = ts.partition_point(|&x| x < c - half - 1e-12);
-            let to = ts.partition_point(|&x| x <= c + half + 1e-12);
+            let from = ts.partition_point(|&x| x < c - half - tol);
+            let to = ts.partition_point(|&x| x <= c + half + tol);
             let m = to.saturating_sub(from) as f64;
             let (s0, s1) = (sums[from], sums[to.max(from)]);
             let (st, sf, stt, stf) = (s1[0] - s0[0], s1[1] - s0[1], s1[2] - s0[2], s1[3] - s0[3]);
@@ -1023,6 +1028,28 @@ mod tests {
         assert_eq!(integrate_held_back(&t, &y, 1.0, 3.0), 24.0);
         assert_eq!(integrate_held_back(&t, &y, 0.5, 1.5), 0.5 * 10.0 + 0.5 * 12.0);
         assert_eq!(integrate(&t, &y, 0.0, 3.0), 5.0 + 11.0 + 12.0);
+    }
+
+    /// The local RoCoF takes the same samples on a wall clock as on a clock from zero: times
+    /// 1 767 880 000 s + k/50 s written to the hundredth and read back (rounded to 2.4·10⁻⁷ s) give
+    /// the centred slope of a curved frequency to 1e-5 of the zero clock's. With an absolute
+    /// 10⁻¹² s tolerance the rounding dropped edge samples from some windows, and the response
+    /// time of a Unix-clock record moved by 18 ms.
+    #[test]
+    fn the_local_rocof_takes_the_same_samples_on_a_wall_clock() {
+        let own: Vec<f64> = (0..3000_u32).map(|k| f64::from(k) / 50.0).collect();
+        let n = own.len();
+        let wall: Vec<f64> =
+            own.iter().map(|x| format!("{:.2}", 1_767_880_000.0 + x).parse::<f64>().unwrap()).collect();
+        let f: Vec<f64> = own.iter().map(|x| 50.0 - 0.01 * x * x).collect();
+        let a = local_rocof(&own, &f, 0..n, own[0], own[n - 1], 0.5);
+        let b = local_rocof(&wall, &f, 0..n, wall[0], wall[n - 1], 0.5);
+        for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+            assert!(
+                (x - y).abs() <= 1e-5 * x.abs().max(1e-3),
+                "sample {k}: {x} on its own clock, {y} on the wall clock"
+            );
+        }
     }
 
     /// Two dips 100 s apart, the unit's operating point moved 5 MW in between: each event is
