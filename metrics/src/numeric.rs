@@ -16,17 +16,27 @@ pub fn index_at_or_before(t: &[f64], at: f64) -> usize {
 
 /// Linear interpolation of `y(t)` at `at`, clamped to the ends of the record.
 pub fn interpolate(t: &[f64], y: &[f64], at: f64) -> f64 {
+    clamped(t, y, at).unwrap_or_else(|| between(t, y, index_at_or_before(t, at), at))
+}
+
+/// The value of [`interpolate`] outside `(t[0], t[n − 1])`: NaN for no samples, else the nearest
+/// end's; `None` inside.
+fn clamped(t: &[f64], y: &[f64], at: f64) -> Option<f64> {
     let n = t.len();
     if n == 0 {
-        return f64::NAN;
+        Some(f64::NAN)
+    } else if at <= t[0] {
+        Some(y[0])
+    } else if at >= t[n - 1] {
+        Some(y[n - 1])
+    } else {
+        None
     }
-    if at <= t[0] {
-        return y[0];
-    }
-    if at >= t[n - 1] {
-        return y[n - 1];
-    }
-    let i = index_at_or_before(t, at);
+}
+
+/// The straight line between samples `i` and `i + 1` at `at`.
+#[inline]
+fn between(t: &[f64], y: &[f64], i: usize, at: f64) -> f64 {
     let (t0, t1) = (t[i], t[i + 1]);
     let w = (at - t0) / (t1 - t0);
     y[i] + w * (y[i + 1] - y[i])
@@ -50,15 +60,8 @@ impl<'a> Interpolator<'a> {
     /// `interpolate(t, y, at)`.
     pub fn at(&mut self, at: f64) -> f64 {
         let (t, y) = (self.t, self.y);
-        let n = t.len();
-        if n == 0 {
-            return f64::NAN;
-        }
-        if at <= t[0] {
-            return y[0];
-        }
-        if at >= t[n - 1] {
-            return y[n - 1];
+        if let Some(v) = clamped(t, y, at) {
+            return v;
         }
         // Here t[0] < at < t[n − 1]: the last sample at or before `at` is below n − 1.
         if t[self.i] > at {
@@ -67,10 +70,7 @@ impl<'a> Interpolator<'a> {
         while t[self.i + 1] <= at {
             self.i += 1;
         }
-        let i = self.i;
-        let (t0, t1) = (t[i], t[i + 1]);
-        let w = (at - t0) / (t1 - t0);
-        y[i] + w * (y[i + 1] - y[i])
+        between(t, y, self.i, at)
     }
 }
 

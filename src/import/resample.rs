@@ -203,39 +203,37 @@ pub fn apply(trace: &Trace, locator: &Locator, rule: Resample) -> Result<Option<
         out = out.with_channel(&c.name, read(&c.values)).map_err(|e| locator.error(0, e))?;
     }
     let held: Vec<usize> = (0..n - 1).filter(|&i| hold(i)).collect();
-    let longest = held.iter().copied().max_by(|&a, &b| (t[a + 1] - t[a]).total_cmp(&(t[b + 1] - t[b])));
     let (lo, hi) = t.windows(2).map(|w| w[1] - w[0]).fold((f64::INFINITY, 0.0f64), |(a, b), d| (a.min(d), b.max(d)));
-    let held_text = match longest {
-        Some(g) => format!(
+    // The longest of `gaps` (row indices), from its row to the next.
+    let longest = |gaps: &[usize]| {
+        gaps.iter().copied().max_by(|&a, &b| (t[a + 1] - t[a]).total_cmp(&(t[b + 1] - t[b]))).map(|g| {
+            format!(
+                "the longest {} s from {} s ({}) to {} s ({})",
+                num(t[g + 1] - t[g]),
+                num(t[g]),
+                locator.describe(g),
+                num(t[g + 1]),
+                locator.describe(g + 1)
+            )
+        })
+    };
+    let held_text = match longest(&held) {
+        Some(l) => format!(
             "{} gap(s) longer than {HOLD_GAP_FACTOR} × the median step held at the previous row's values until the \
-             next row (a change-only export); the longest {} s from {} s ({}) to {} s ({})",
-            held.len(),
-            num(t[g + 1] - t[g]),
-            num(t[g]),
-            locator.describe(g),
-            num(t[g + 1]),
-            locator.describe(g + 1)
+             next row (a change-only export); {l}",
+            held.len()
         ),
         None => format!("0 gaps longer than {HOLD_GAP_FACTOR} × the median step held"),
     };
     // Samples missing from a recorder's record (lost packets): gaps interpolated over more than
     // a few steps are not measured values, and the check says so as a warning.
     let lost: Vec<usize> = (0..n - 1).filter(|&i| !hold(i) && t[i + 1] - t[i] > LOST_GAP_FACTOR * h).collect();
-    let lost_text = lost
-        .iter()
-        .copied()
-        .max_by(|&a, &b| (t[a + 1] - t[a]).total_cmp(&(t[b + 1] - t[b])))
-        .map(|g| {
+    let lost_text = longest(&lost)
+        .map(|l| {
             format!(
                 "; {} gap(s) of more than {LOST_GAP_FACTOR} × the median step interpolated linearly (samples missing \
-                 from the record: the values across them are not measured, and a window over one scores them), the \
-                 longest {} s from {} s ({}) to {} s ({})",
-                lost.len(),
-                num(t[g + 1] - t[g]),
-                num(t[g]),
-                locator.describe(g),
-                num(t[g + 1]),
-                locator.describe(g + 1)
+                 from the record: the values across them are not measured, and a window over one scores them), {l}",
+                lost.len()
             )
         })
         .unwrap_or_default();
