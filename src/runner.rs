@@ -736,18 +736,27 @@ fn safe_id(path: &Path) -> String {
 }
 
 /// The detected windows whose event has a pre-event reference, and the others as not scored with
-/// the reason; when no event has one, all of them (the scoring then says why).
-fn scorable(trace: &Trace, windows: Vec<Window>) -> (Vec<Window>, Vec<inertia_metrics::UnscoredWindow>) {
-    let each = inertia_metrics::window::event_baselines_each(trace, &windows);
+/// the reason; when no event has one, all of them (the scoring then says why). Events are
+/// grouped over the windows that reach `min_rocof` only, as `score_trace` groups them (those
+/// below it pass through, to be listed as not scored for their RoCoF).
+fn scorable(
+    trace: &Trace,
+    windows: Vec<Window>,
+    min_rocof: f64,
+) -> (Vec<Window>, Vec<inertia_metrics::UnscoredWindow>) {
+    let (scored, _) = screen(trace, &windows, min_rocof);
+    let each = inertia_metrics::window::event_baselines_each(trace, &scored);
     if each.iter().all(Result::is_ok) || each.iter().all(Result::is_err) {
         return (windows, Vec::new());
     }
+    let failed: Vec<(Window, String)> =
+        scored.iter().zip(each).filter_map(|(w, b)| b.err().map(|e| (*w, e.to_string()))).collect();
     let mut keep = Vec::new();
     let mut left = Vec::new();
-    for (w, b) in windows.into_iter().zip(each) {
-        match b {
-            Ok(_) => keep.push(w),
-            Err(e) => left.push(inertia_metrics::UnscoredWindow {
+    for w in windows {
+        match failed.iter().find(|(f, _)| *f == w) {
+            None => keep.push(w),
+            Some((_, e)) => left.push(inertia_metrics::UnscoredWindow {
                 kind: w.kind,
                 start_s: w.start_s,
                 end_s: w.end_s,
@@ -913,14 +922,18 @@ fn score_with(req: &ScoreRequest, read: impl FnOnce(&Bases) -> Result<import::Im
     let (windows, events, windows_from) = recording_windows(req, &trace, &unit, profile.as_ref())?;
     // A detected event the record cannot score (no pre-event reference: it starts too close to
     // the record's start) is listed as not scored, and the record's other events are scored.
-    let (windows, unscorable) = if profile.is_none() { scorable(&trace, windows) } else { (windows, Vec::new()) };
+    let thresholds = Thresholds { min_rocof_hz_per_s: req.min_rocof_hz_per_s, ..Thresholds::default() };
+    let (windows, unscorable) = if profile.is_none() {
+        scorable(&trace, windows, thresholds.min_rocof_for(unit.nominal_frequency_hz))
+    } else {
+        (windows, Vec::new())
+    };
     // A three-phase recording leaves out the spans where its frequency is undefined (a dead bus):
     // no window may be scored across one.
     import::phasor::refuse_undefined(&imported.undefined, &windows, &req.trace_path)?;
     let stem = safe_id(&req.trace_path);
     let profile_id = profile.as_ref().map_or_else(|| stem.clone(), |p| p.id.clone());
     let case_id = format!("{}/{}", unit.id, profile_id);
-    let thresholds = Thresholds { min_rocof_hz_per_s: req.min_rocof_hz_per_s, ..Thresholds::default() };
     let mut score = score_trace(&case_id, &trace, &decl, &profile_id, &windows, &thresholds)
         .map_err(|e| Error::Scoring { context: format!("`{}`", req.trace_path.display()), message: e.to_string() })?;
     if !unscorable.is_empty() {

@@ -315,8 +315,9 @@ fn significant(slope: f64, samples: usize, span_s: f64, sigma: f64) -> bool {
     slope.abs() >= ONSET_NOISE_FACTOR * sigma * (12.0 / (n * span_s * span_s)).sqrt()
 }
 
-/// Re-places the start of each ramp that follows a quiet segment (|slope| below `thr` before the
-/// knot, at or above it after) by a fit of the samples near it only: a single knot between two
+/// Re-places the start of each ramp that follows a quiet segment (|slope| below half of `thr`
+/// before the knot, over the fit's margin before a cluster's first knot or four short windows
+/// or more between ramps; at or above `thr` after) by a fit of the samples near it only: a single knot between two
 /// straight lines, over the short RoCoF window before the knot and the same after it, then,
 /// from the knot so found, half of it after (at least three samples), within the midpoints to
 /// the neighbouring knots. The fit of the whole event draws a straight line through a curved ramp
@@ -337,7 +338,13 @@ fn sharpen_onsets(
 ) -> bool {
     let mut moved = false;
     for j in 0..knots.len() {
-        if !(slopes[j].abs() < thr && slopes[j + 1].abs() >= thr) {
+        // A quiet segment before the knot: the fit's margin before a cluster's first knot (no
+        // event within twice the margin), or a segment of four short windows or more between
+        // two ramps; not an oscillation's turning point between two half-cycles, whose knots
+        // the whole fit places better.
+        let long = j == 0 || t[knots[j]] - t[knots[j - 1]] >= 4.0 * short;
+        let quiet = slopes[j].abs() < 0.5 * thr && long;
+        if !(quiet && slopes.get(j + 1).is_some_and(|s| s.abs() >= thr)) {
             continue;
         }
         let k0 = knots[j];
@@ -652,7 +659,15 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
         let mut reach = reach;
         refine_knots(t, f, lo, hi, &mut ks, &reach);
         merge_short_segments(t, f, lo, hi, &mut ks, &mut reach, short);
-        let Some((sse, mut slopes)) = hinge_fit(t, f, lo, hi, &ks) else { continue };
+        let Some((mut sse, mut slopes)) = hinge_fit(t, f, lo, hi, &ks) else { continue };
+        let plain = ks.clone();
+        if sharpen_onsets(t, f, lo, hi, &mut ks, &slopes, thr, short) {
+            // A refit that does not solve keeps the knots as the whole fit placed them.
+            match hinge_fit(t, f, lo, hi, &ks) {
+                Some((s, refit)) => (sse, slopes) = (s, refit),
+                None => ks = plain,
+            }
+        }
         if hi == n {
             if let Some(tail) = runs_into_the_end(t, f, lo, &ks, sse, &slopes, sigma) {
                 // The ramp's last knot is where the fit happened to cut it: it runs on to the
@@ -661,10 +676,6 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
                 ks.push(n - 1);
                 slopes = tail;
             }
-        }
-        if sharpen_onsets(t, f, lo, hi, &mut ks, &slopes, thr, short) {
-            let Some((_, refit)) = hinge_fit(t, f, lo, hi, &ks) else { continue };
-            slopes = refit;
         }
         for (j, pair) in ks.windows(2).enumerate() {
             let slope = slopes[j + 1];
@@ -975,6 +986,42 @@ mod tests {
                     assert!((w[0].start_s - 10.0).abs() <= tol, "{case}");
                 }
             }
+        }
+    }
+
+    /// Review of 50ee81e: a noisy ramp that runs into the record's end keeps its window when its
+    /// onset is re-placed (the refit with the end knot did not solve, and the whole fit group was
+    /// dropped), and an oscillation's half-cycles are not re-placed at their turning points (a
+    /// 0.5 Hz swing read fragments of 0.2 s and lost two half-cycles).
+    #[test]
+    fn re_placing_onsets_keeps_a_ramp_into_the_end_and_an_oscillations_half_cycles() {
+        for (fs, seed) in [(1000.0, 3), (1000.0, 4), (50.0, 3), (50.0, 4)] {
+            let n = (12.0 * fs) as usize;
+            let mut g = Noise(seed);
+            let t: Vec<f64> = (0..=n).map(|i| i as f64 / fs).collect();
+            let f: Vec<f64> = t.iter().map(|&x| 50.0 - 0.3 * (x - 10.0).max(0.0) + 0.005 * g.gauss()).collect();
+            let (w, _) = detect_events(&Trace::new(t, f, vec![100.0; n + 1]).unwrap(), &DetectOptions::new(50.0));
+            assert!(
+                w.len() == 1 && (w[0].start_s - 10.0).abs() < 0.05 && (w[0].end_s - 12.0).abs() < 1e-9,
+                "{fs}/s seed {seed}: {w:?}"
+            );
+        }
+        for seed in [3, 4] {
+            let n = 30 * 50;
+            let mut g = Noise(seed);
+            let t: Vec<f64> = (0..=n).map(|i| f64::from(i) / 50.0).collect();
+            let f: Vec<f64> = t
+                .iter()
+                .map(|&x| 50.0 + 0.05 * (std::f64::consts::PI * (x - 10.0).max(0.0)).sin() + 0.005 * g.gauss())
+                .collect();
+            let (w, _) =
+                detect_events(&Trace::new(t, f, vec![100.0; n as usize + 1]).unwrap(), &DetectOptions::new(50.0));
+            assert!(w.iter().all(|w| w.end_s - w.start_s >= 0.3), "seed {seed}: a fragment in {w:?}");
+            assert!(
+                w.len() >= 10,
+                "seed {seed}: {} windows for 20 half-cycles of which most exceed the threshold: {w:?}",
+                w.len()
+            );
         }
     }
 

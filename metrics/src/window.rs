@@ -457,9 +457,8 @@ pub fn event_baselines_each(trace: &Trace, windows: &[Window]) -> Vec<Result<Bas
             (Err(_), Some(p)) if renewed && k > 0 => Ok(p),
             (Err(e), _) => Err(e),
         };
-        if let Ok(b) = &b {
-            previous = Some(*b);
-        }
+        // Only the group just before may lend its reference.
+        previous = b.as_ref().ok().copied();
         for i in g {
             out[i] = Some(b.clone());
         }

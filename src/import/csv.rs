@@ -330,7 +330,12 @@ impl<'a> LineCounter<'a> {
         if offset < byte {
             (byte, line) = (0, 1);
         }
-        line += self.bytes[byte..offset].iter().fold(0, |n, &b| n + u64::from(b == b'\n'));
+        // A line ends at `\n`, or at a `\r` that no `\n` follows (a CR-only file).
+        let bytes = self.bytes;
+        line += (byte..offset).fold(0, |n, i| {
+            let end = bytes[i] == b'\n' || (bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n'));
+            n + u64::from(end)
+        });
         self.at.set((offset, line));
         line
     }
@@ -599,16 +604,17 @@ mod tests {
         read(&p, opts, &BASES)
     }
 
-    /// Line numbers are the file's, with CRLF line ends (Windows exports), a second header row, a
-    /// blank line and a comment line: on e67e2e2 every line after the first of a CRLF file was
+    /// Line numbers are the file's, with LF, CRLF (Windows exports) or CR line ends, a second
+    /// header row, a blank line and a comment line: on e67e2e2 every line after the first of a CRLF file was
     /// named one too low (a bad cell on line 501 as line 500; "line 1 names the variables under
     /// line 1's objects").
     #[test]
     fn line_numbers_are_the_files_with_crlf_and_two_header_rows() {
         let opts = ImportOptions::default();
-        for end in ["\n", "\r\n"] {
-            let text =
-                ["time_s,frequency_hz,power_mw", "0,50,1", "", "# a comment", "1,50,1", "2,5x,1"].join(end) + end;
+        for end in ["\n", "\r\n", "\r"] {
+            // (The csv reader ends a comment at `\n` only: a CR-only file gets a blank line instead.)
+            let comment = if end == "\r" { "" } else { "# a comment" };
+            let text = ["time_s,frequency_hz,power_mw", "0,50,1", "", comment, "1,50,1", "2,5x,1"].join(end) + end;
             let e = read_str(&text, &opts).unwrap_err().to_string();
             assert!(e.contains("line 6, column `frequency_hz`: `5x`"), "{end:?}: {e}");
             let text =
