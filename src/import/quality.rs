@@ -90,7 +90,14 @@ fn median(v: &[f64]) -> f64 {
 pub fn sample_rate_hz(t: &[f64]) -> Option<f64> {
     let dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     let m = median(&dt);
-    (m > 0.0).then(|| 1.0 / m)
+    if !(m > 0.0) {
+        return None;
+    }
+    // The mean of the steps near the median: 60 frames/s stamped to the millisecond step 16, 17,
+    // 17 ms (the median alone read 58.824 samples/s), while the gaps of a change-only export
+    // or of lost packets stay out.
+    let (sum, n) = dt.iter().filter(|&&d| d >= 0.5 * m && d <= 1.5 * m).fold((0.0, 0usize), |(s, n), d| (s + d, n + 1));
+    Some(n as f64 / sum)
 }
 
 /// The fatal checks, then the trace. Non-finite extra channels are dropped with a warning.
@@ -361,9 +368,9 @@ pub fn assess(
                 "{} gap(s) longer than {GAP_FACTOR} × the median step; the longest is {} s, from {} s to {} s \
                  ({} to {}); {inside} of them in a scoring window or its pre-event interval",
                 gaps.len(),
-                dt[g],
-                t[g],
-                t[g + 1],
+                num(dt[g]),
+                num(t[g]),
+                num(t[g + 1]),
                 loc.describe(g),
                 loc.describe(g + 1)
             ),
@@ -467,6 +474,21 @@ mod tests {
     use super::*;
     use crate::import::Locator;
     use std::path::PathBuf;
+
+    /// The sample rate of 60 frames/s stamped to the millisecond (steps of 16 and 17 ms) is 60,
+    /// not the 58.824 of its median step; a change-only export's holds do not lower it.
+    #[test]
+    fn the_sample_rate_is_the_mean_of_the_steps_near_the_median() {
+        let t: Vec<f64> = (0..600_u32).map(|i| (f64::from(i) * 1000.0 / 60.0).round() / 1000.0).collect();
+        let r = sample_rate_hz(&t).unwrap();
+        assert!((r - 60.0).abs() < 0.01, "{r}");
+        let mut t: Vec<f64> = vec![0.0];
+        t.extend((0..500_u32).map(|i| 20.0 + f64::from(i) * 0.002));
+        t.push(100.0);
+        let r = sample_rate_hz(&t).unwrap();
+        assert!((r - 500.0).abs() < 1e-6, "{r}");
+        assert_eq!(sample_rate_hz(&[1.0]), None);
+    }
 
     const BASES: Bases = Bases { nominal_frequency_hz: 50.0, rated_power_mw: 400.0, rated_speed_rpm: 375.0 };
 
