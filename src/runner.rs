@@ -395,18 +395,16 @@ fn reference_comparisons(
         .collect();
     // A case on a load step kept its full frequency; its trace is built for the comparisons
     // only, once however many pairs it is in.
-    let mut built: Vec<Option<Option<Trace>>> = vec![None; cases.len()];
-    for &(ri, ci) in &pairs {
-        for i in [ri, ci] {
-            if built[i].is_none() {
-                built[i] = Some(full[i].as_ref().and_then(|f| f.trace(profiles[i], step_s)));
-            }
-        }
-    }
+    let built: Vec<Option<Trace>> = (0..cases.len())
+        .map(|i| {
+            let paired = pairs.iter().any(|&(r, c)| r == i || c == i);
+            full[i].as_ref().filter(|_| paired).and_then(|f| f.trace(profiles[i], step_s))
+        })
+        .collect();
     pairs
         .iter()
         .filter_map(|&(ri, ci)| match (&built[ri], &built[ci]) {
-            (Some(Some(rt)), Some(Some(ct))) => Some(compare((&cases[ri].score, rt), (&cases[ci].score, ct))),
+            (Some(rt), Some(ct)) => Some(compare((&cases[ri].score, rt), (&cases[ci].score, ct))),
             _ => None,
         })
         .collect()
@@ -850,11 +848,10 @@ pub fn score_recording_csv(req: &ScoreRequest, csv: &[u8]) -> Result<SuiteRun> {
 /// - with `--power-sign consumption`, the pre-event power has the opposite sign of the unit
 ///   file's operating point: the flag may be what reversed it.
 fn sign_hint(score: &CaseScore, sign: import::PowerSign, unit: &UnitFile) -> Option<inertia_metrics::QualityCheck> {
-    let material = |p: f64| p.abs() >= 0.05 * unit.rated_power_mw;
     let p0 = score.pre_event.map(|b| b.power_mw)?;
     let file = unit.initial_power_mw;
-    let opposite = material(p0) && material(file) && p0.signum() != file.signum();
-    let agrees = material(p0) && material(file) && p0.signum() == file.signum();
+    let agrees = unit.power_sign_agrees(p0);
+    let opposite = agrees == Some(false);
     let warn = |detail: String| {
         Some(inertia_metrics::QualityCheck {
             check: "power direction".into(),
@@ -866,11 +863,12 @@ fn sign_hint(score: &CaseScore, sign: import::PowerSign, unit: &UnitFile) -> Opt
     let highest = ratios.iter().copied().reduce(f64::max);
     let lowest = ratios.iter().copied().reduce(f64::min);
     let backwards = matches!((lowest, highest), (Some(lo), Some(hi)) if hi < 0.0 && lo <= -0.5);
-    let (now, other) = match sign {
-        import::PowerSign::Generation => ("injected into", "consumption"),
-        import::PowerSign::Consumption => ("drawn from", "generation"),
+    let now = match sign {
+        import::PowerSign::Generation => "injected into",
+        import::PowerSign::Consumption => "drawn from",
     };
-    if backwards && !agrees {
+    let other = sign.other();
+    if backwards && agrees != Some(true) {
         let (lo, hi) = (lowest.unwrap_or_default(), highest.unwrap_or_default());
         let range = if ratios.len() == 1 { num(lo) } else { format!("{} to {}", num(lo), num(hi)) };
         let why = if opposite {

@@ -457,11 +457,7 @@ fn rough_edges(t: &[f64], signed: &[(usize, f64)], thr: f64, short: f64, edges: 
     // drops) or its RoCoF is steady (a staircase: −1 Hz/s, then −0.4 Hz/s with no plateau). A
     // RoCoF that only decays from the peak (a dip towards its nadir) is one ramp: it falls on
     // through the side, from below half the peak down to the threshold, and is not steady.
-    let ramp_in = |side: &[(usize, f64)]| {
-        let first = side.iter().find(|&&(_, r)| r >= thr);
-        let last = side.iter().rfind(|&&(_, r)| r >= thr);
-        matches!((first, last), (Some(&(a, _)), Some(&(b, _))) if t[b] - t[a] >= short)
-    };
+    let ramp_in = |side: &[(usize, f64)]| above(side, thr).is_some_and(|(a, b)| t[side[b].0] - t[side[a].0] >= short);
     let left = signed.partition_point(|&(i, _)| t[i] < t[signed[s].0] - 0.5 * short);
     let right = signed.partition_point(|&(i, _)| t[i] <= t[signed[e].0] + 0.5 * short);
     let (before, after) = (&signed[..left], &signed[right..]);
@@ -472,6 +468,11 @@ fn rough_edges(t: &[f64], signed: &[(usize, f64)], thr: f64, short: f64, edges: 
             rough_edges(t, side, thr, short, edges);
         }
     }
+}
+
+/// The positions in `side` (sample, RoCoF) of its first and last RoCoF at or above `thr`.
+fn above(side: &[(usize, f64)], thr: f64) -> Option<(usize, usize)> {
+    Some((side.iter().position(|&(_, r)| r >= thr)?, side.iter().rposition(|&(_, r)| r >= thr)?))
 }
 
 /// Largest ratio between the mean RoCoF of the two halves of a steady ramp ([`steady`]). A
@@ -485,10 +486,7 @@ pub const STEADY_RATIO: f64 = 1.2;
 /// the first half and of the second are within [`STEADY_RATIO`] of each other (means over
 /// halves, so that the recorder's noise on single values does not decide).
 fn steady(t: &[f64], side: &[(usize, f64)], thr: f64, short: f64) -> bool {
-    let (Some(a), Some(b)) = (side.iter().position(|&(_, r)| r >= thr), side.iter().rposition(|&(_, r)| r >= thr))
-    else {
-        return false;
-    };
+    let Some((a, b)) = above(side, thr) else { return false };
     let (ta, tb) = (t[side[a].0] + 0.5 * short, t[side[b].0] - 0.5 * short);
     if tb - ta < short {
         return false;

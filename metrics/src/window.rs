@@ -440,7 +440,7 @@ pub fn event_baselines_each(trace: &Trace, windows: &[Window]) -> Vec<Result<Bas
         let gap = w.start_s - end;
         let stale = w.start_s - first >= EVENT_SEPARATION_S && gap >= EVENT_SETTLE_S;
         if groups.is_empty() || gap >= EVENT_SEPARATION_S || stale {
-            groups.push((Vec::new(), groups.is_empty() || gap < EVENT_SEPARATION_S));
+            groups.push((Vec::new(), gap < EVENT_SEPARATION_S));
             first = w.start_s;
         }
         end = end.max(w.end_s);
@@ -448,13 +448,13 @@ pub fn event_baselines_each(trace: &Trace, windows: &[Window]) -> Vec<Result<Bas
     }
     let mut out: Vec<Option<Result<Baseline, BaselineError>>> = vec![None; windows.len()];
     let mut previous: Option<Baseline> = None;
-    for (k, (g, renewed)) in groups.into_iter().enumerate() {
+    for (g, renewed) in groups {
         let ws: Vec<Window> = g.iter().map(|&i| windows[i]).collect();
         // A reference renewed for its age that cannot be taken (no quiet onset before the window)
         // gives way to the one it would have renewed.
         let b = match (baseline(trace, &ws), previous) {
             (Ok(b), _) => Ok(b),
-            (Err(_), Some(p)) if renewed && k > 0 => Ok(p),
+            (Err(_), Some(p)) if renewed => Ok(p),
             (Err(e), _) => Err(e),
         };
         // Only the group just before may lend its reference.

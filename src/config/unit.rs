@@ -676,6 +676,14 @@ impl UnitFile {
         self.tau_m_s.unwrap_or(0.0) + self.condenser.map_or(0.0, |c| c.flywheel_tau_s)
     }
 
+    /// Whether a measured operating point `p_mw` has the sign of the file's `initial_power_mw`
+    /// (generating, or pumping and charging); `None` when either is below 5 % of the rating,
+    /// where the sign says nothing (a condenser, a store at rest).
+    pub fn power_sign_agrees(&self, p_mw: f64) -> Option<bool> {
+        let material = |p: f64| p.abs() >= 0.05 * self.rated_power_mw;
+        (material(p_mw) && material(self.initial_power_mw)).then(|| p_mw.signum() == self.initial_power_mw.signum())
+    }
+
     /// Speed base of a unit with a rotor, rpm.
     pub fn speed_base_rpm(&self) -> Option<f64> {
         self.rated_speed_rpm

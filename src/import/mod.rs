@@ -338,6 +338,14 @@ impl PowerSign {
         }
     }
 
+    /// The other convention's word for `--power-sign`, for advice to try it.
+    pub fn other(self) -> &'static str {
+        match self {
+            Self::Generation => "consumption",
+            Self::Consumption => "generation",
+        }
+    }
+
     /// Applies the convention to imported columns: consumption-positive power negated, with the
     /// further channels that hold a power in the trace's own names (`…_mw`, `…_mvar`: mechanical
     /// power, a station's per-unit powers, the reactive power of a three-phase record), and every

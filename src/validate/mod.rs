@@ -487,14 +487,10 @@ fn set_key(doc: &mut toml::Value, key: &str, v: f64) -> Result<()> {
 /// the other way round) would be refused as the unit file's own value, so it is named as the
 /// recording's, with the flag that turns it.
 fn operating_point_sign(req: &ValidateRequest, unit: &UnitFile, rec: &Path, p0: f64, span: (f64, f64)) -> Result<()> {
-    let material = |p: f64| p.abs() >= 0.05 * unit.rated_power_mw;
-    if !(material(p0) && material(unit.initial_power_mw) && p0.signum() != unit.initial_power_mw.signum()) {
+    if unit.power_sign_agrees(p0) != Some(false) {
         return Ok(());
     }
-    let other = match req.import.power_sign {
-        crate::import::PowerSign::Generation => "consumption",
-        crate::import::PowerSign::Consumption => "generation",
-    };
+    let other = req.import.power_sign.other();
     Err(replay_error(
         &req.unit_path,
         rec,
