@@ -154,8 +154,15 @@ fn axpy(out: &mut [f64], x: &[f64], a: f64, k: &[f64]) {
 
 /// Bound of the Adams step's estimated local error, relative to max(1, |x|) of each state (the
 /// states are per-unit quantities, heads, angles and energies of order one): a step whose
-/// estimate is larger is taken by RK4.
-pub const AB_TOLERANCE: f64 = 1e-12;
+/// estimate is larger is taken by RK4. 1e-10 is below RK4's own local error on the fastest
+/// modes of the bundled units at 1 ms (a 20-ms converter lag after a kink: (h/τ)⁵/120 ≈ 3e-9 of
+/// its transient), so the accepted steps add less error than RK4 makes
+/// (`tests/it/invariants.rs`: every bundled technology within 2e-9 of its rating of RK4 at
+/// every sample, every score within 4e-8, where RK4's own difference between 1 ms and 0.5 ms is
+/// up to 1e-3). The first bound, 1e-12, sat at the rounding of the derivatives and sent a
+/// third of the steps of a ramp (the converter lag ringing down after each kink) and the
+/// fixed-speed machine's whole swing back to RK4.
+pub const AB_TOLERANCE: f64 = 1e-10;
 
 /// How a run's steps are taken.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -493,8 +500,12 @@ mod tests {
     }
 
     fn driven(method: Method, kink_s: f64, switch_at: f64) -> (Vec<[f64; 2]>, usize, Option<f64>) {
+        driven_at(method, kink_s, switch_at, 1e-3)
+    }
+
+    fn driven_at(method: Method, kink_s: f64, switch_at: f64, h: f64) -> (Vec<[f64; 2]>, usize, Option<f64>) {
         let mut sys = Driven::new(kink_s, switch_at);
-        let g = StepGrid::new(0.0, 20.0, 1e-3, &[]);
+        let g = StepGrid::new(0.0, 20.0, h, &[]);
         let mut x = [0.0, 0.0];
         let mut out = Vec::new();
         integrate_with(&mut sys, &mut x, &g, &mut [], method, |_, _, x, _| out.push([x[0], x[1]])).unwrap();
@@ -503,19 +514,29 @@ mod tests {
 
     /// The default takes one evaluation a step where the motion is smooth (here once the swing
     /// has rung down, about 2 s after each disturbance) and agrees with RK4 at every step within
-    /// 1e-9 (of a response of order one) through a kink of its input
-    /// inside a step (1.0005 s, not on the grid) and a discrete switch of the model.
+    /// 1e-7 (of a response of order one), under a fiftieth of RK4's own difference between 1 ms
+    /// and 0.5 ms, through a kink of its input inside a step (1.0005 s, not on the grid) and a
+    /// discrete switch of the model.
     #[test]
     fn adams_steps_agree_with_rk4_through_kinks_and_switches_at_half_the_cost() {
         let (rk, rk_evals, rk_switch) = driven(Method::Rk4, 1.0005, 0.3);
         let (ad, ad_evals, ad_switch) = driven(Method::Adaptive, 1.0005, 0.3);
+        let (rk_half, _, _) = driven_at(Method::Rk4, 1.0005, 0.3, 5e-4);
         assert_eq!(rk_evals, 4 * 20_000);
         assert!(
             rk_switch.is_some() && rk_switch == ad_switch,
             "the switch at the same step: {rk_switch:?} {ad_switch:?}"
         );
-        let worst = rk.iter().zip(&ad).map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs())).fold(0.0, f64::max);
-        assert!(worst < 1e-9, "largest difference from RK4: {worst:e}");
+        let apart = |a: &[[f64; 2]], b: &[[f64; 2]], stride: usize| {
+            a.iter()
+                .zip(b.iter().step_by(stride))
+                .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
+                .fold(0.0, f64::max)
+        };
+        let (worst, own) = (apart(&rk, &ad, 1), apart(&rk, &rk_half, 2));
+        // RK4's own difference between 1 ms and 0.5 ms is 2e-6 here; the Adams steps move the
+        // answer by 1.5e-8.
+        assert!(worst < 1e-7 && worst < own / 50.0, "largest difference from RK4: {worst:e} (RK4's own: {own:e})");
         assert!(ad_evals < rk_evals / 2, "{ad_evals} evaluations against RK4's {rk_evals}");
     }
 
@@ -547,8 +568,10 @@ mod tests {
         assert!((a[0] - b[0]).abs() < 1e-8 && (a[1] - b[1]).abs() < 1e-8, "{a:?} vs {b:?}");
     }
 
-    /// Adams steps are fourth order too: halving the step divides the error on a smooth motion
-    /// by about 16 (the steps taken by RK4 near the start are as well).
+    /// Adams steps are fourth order too: halving the step from 1 ms divides the error on a smooth
+    /// motion by 16 (the steps taken by RK4 near the start are as well). At 4 ms against 2 ms
+    /// the ratio is 2.3: there the accepted steps' estimates sit near the bound, and the bound,
+    /// not the step, sets their error (4e-9 of a response of order one).
     #[test]
     fn the_default_is_fourth_order() {
         let run = |h: f64| {
@@ -559,7 +582,7 @@ mod tests {
             x[0]
         };
         let fine = run(1e-4);
-        let (e1, e2) = ((run(4e-3) - fine).abs(), (run(2e-3) - fine).abs());
+        let (e1, e2) = ((run(1e-3) - fine).abs(), (run(5e-4) - fine).abs());
         assert!(e1 > 0.0 && e2 > 0.0);
         let ratio = e1 / e2;
         assert!(ratio > 8.0, "error ratio {ratio} ({e1:e}, {e2:e})");
@@ -581,7 +604,7 @@ mod tests {
         let run = |h: f64| {
             let g = StepGrid::new(0.0, 1.0, h, &[]);
             let mut x = [1.0];
-            integrate(&mut Decay, &mut x, &g, |_, _, _| {}).unwrap();
+            integrate_with(&mut Decay, &mut x, &g, &mut [], Method::Rk4, |_, _, _, _| {}).unwrap();
             (x[0] - (-1.0_f64).exp()).abs()
         };
         let ratio = run(0.1) / run(0.05);
