@@ -18,19 +18,25 @@ use crate::config::variable_speed::{AfrrSection, FcrSection, FfrSection};
 pub struct SyntheticInertia {
     pub kd_s: f64,
     pub tau_d_s: f64,
+    /// 1/τ_d, computed once (the right-hand side multiplies instead of dividing).
+    per_s: f64,
 }
 
 impl SyntheticInertia {
+    pub fn new(kd_s: f64, tau_d_s: f64) -> Self {
+        Self { kd_s, tau_d_s, per_s: 1.0 / tau_d_s }
+    }
+
     /// ΔP_SI at input u and filter state x_d.
     #[inline]
     pub fn power(&self, u: f64, x_d: f64) -> f64 {
-        -self.kd_s * (u - x_d) / self.tau_d_s
+        -self.kd_s * self.rate(u, x_d)
     }
 
     /// dx_d/dt.
     #[inline]
     pub fn rate(&self, u: f64, x_d: f64) -> f64 {
-        (u - x_d) / self.tau_d_s
+        (u - x_d) * self.per_s
     }
 }
 
@@ -45,6 +51,9 @@ pub struct Fcr {
     pub clamp: bool,
     /// Deadband, pu frequency.
     pub deadband: f64,
+    /// 1/droop and 1/τ, computed once by [`Fcr::new`].
+    gain: f64,
+    per_s: f64,
 }
 
 impl Fcr {
@@ -56,6 +65,8 @@ impl Fcr {
             capacity: s.capacity_mw.map_or(0.1, |c| c / rated_mw),
             clamp: s.clamp,
             deadband: s.deadband_hz / nominal_hz,
+            gain: 1.0 / s.droop,
+            per_s: 1.0 / s.tau_s,
         }
     }
 
@@ -69,7 +80,7 @@ impl Fcr {
         } else {
             0.0
         };
-        let raw = -excess / self.droop;
+        let raw = -excess * self.gain;
         if self.clamp && raw.abs() > self.capacity {
             (raw.clamp(-self.capacity, self.capacity), true)
         } else {
@@ -81,7 +92,7 @@ impl Fcr {
     #[inline]
     pub fn rate(&self, u: f64, x_p: f64) -> f64 {
         if self.enabled {
-            (self.demand(u).0 - x_p) / self.tau_s
+            (self.demand(u).0 - x_p) * self.per_s
         } else {
             0.0
         }
@@ -245,7 +256,7 @@ mod tests {
         // the filter's lag τ_d. The filter state is integrated here (RK4, 1 ms) through a ramp
         // u = −ρt from rest: after 10 τ_d the output is within e⁻¹⁰ of the plateau, and after
         // one τ_d it is 1 − e⁻¹ of it.
-        let si = SyntheticInertia { kd_s: 8.0, tau_d_s: 0.1 };
+        let si = SyntheticInertia::new(8.0, 0.1);
         let rho = 2.0 / 50.0;
         let (dt, mut x_d) = (1e-3, 0.0);
         let u = |t: f64| -rho * t;

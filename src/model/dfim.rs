@@ -21,6 +21,11 @@ pub struct Converter {
     pub nu_max_ss: f64,
     pub nu_min_tr: f64,
     pub nu_max_tr: f64,
+    /// 1/τ_c and the reciprocal widths of the fade-out bands, computed once by
+    /// [`Converter::new`] (the right-hand side multiplies instead of dividing).
+    rate_per_s: f64,
+    fade_down: f64,
+    fade_up: f64,
 }
 
 /// The converter's power command and the limiter states that produced it.
@@ -33,6 +38,24 @@ pub struct Command {
 }
 
 impl Converter {
+    /// A converter with lag τ_c, power range [p_min, p_max] and the steady and transient speed
+    /// bands `[ν_min,ss, ν_max,ss]`, `[ν_min,tr, ν_max,tr]`, pu.
+    pub fn new(tau_c_s: f64, power_range: [f64; 2], soft_limiter: bool, steady: [f64; 2], transient: [f64; 2]) -> Self {
+        Self {
+            tau_c_s,
+            p_min: power_range[0],
+            p_max: power_range[1],
+            soft_limiter,
+            nu_min_ss: steady[0],
+            nu_max_ss: steady[1],
+            nu_min_tr: transient[0],
+            nu_max_tr: transient[1],
+            rate_per_s: 1.0 / tau_c_s,
+            fade_down: 1.0 / (steady[0] - transient[0]),
+            fade_up: 1.0 / (transient[1] - steady[1]),
+        }
+    }
+
     /// Speed-margin soft limiter (model-spec §6): full support inside the steady band, linear
     /// fade-out to zero at the transient limit, in the direction the support drives the rotor.
     #[inline]
@@ -41,9 +64,9 @@ impl Converter {
             return 1.0;
         }
         if dp_aux > 0.0 {
-            ((nu - self.nu_min_tr) / (self.nu_min_ss - self.nu_min_tr)).clamp(0.0, 1.0)
+            ((nu - self.nu_min_tr) * self.fade_down).clamp(0.0, 1.0)
         } else if dp_aux < 0.0 {
-            ((self.nu_max_tr - nu) / (self.nu_max_tr - self.nu_max_ss)).clamp(0.0, 1.0)
+            ((self.nu_max_tr - nu) * self.fade_up).clamp(0.0, 1.0)
         } else {
             1.0
         }
@@ -61,7 +84,7 @@ impl Converter {
     /// dP_e/dt.
     #[inline]
     pub fn rate(&self, p_cmd: f64, p_e: f64) -> f64 {
-        (p_cmd - p_e) / self.tau_c_s
+        (p_cmd - p_e) * self.rate_per_s
     }
 }
 
@@ -71,16 +94,7 @@ mod tests {
 
     fn frades() -> Converter {
         // model-spec §6: 350–381 rpm steady, 340–391 rpm transient, on 375 rpm.
-        Converter {
-            tau_c_s: 0.02,
-            p_min: 0.0,
-            p_max: 1.05,
-            soft_limiter: true,
-            nu_min_ss: 350.0 / 375.0,
-            nu_max_ss: 381.0 / 375.0,
-            nu_min_tr: 340.0 / 375.0,
-            nu_max_tr: 391.0 / 375.0,
-        }
+        Converter::new(0.02, [0.0, 1.05], true, [350.0 / 375.0, 381.0 / 375.0], [340.0 / 375.0, 391.0 / 375.0])
     }
 
     #[test]

@@ -25,6 +25,11 @@ pub struct Governor {
     pub tau_n_s: f64,
     /// Speed reference ν_ref, pu.
     pub nu_ref: f64,
+    /// K_p/T_i, 1/T_servo and 1/τ_n (0 without a speed filter), computed once by
+    /// [`Governor::new`]: the right-hand side multiplies instead of dividing.
+    ki: f64,
+    servo_per_s: f64,
+    filter_per_s: f64,
 }
 
 /// Derivatives of the governor's states.
@@ -48,6 +53,9 @@ impl Governor {
             y_max: s.opening_range_pu[1],
             tau_n_s: s.speed_filter_s,
             nu_ref,
+            ki: s.kp / s.ti_s,
+            servo_per_s: 1.0 / s.servo_s,
+            filter_per_s: if s.speed_filter_s > 0.0 { 1.0 / s.speed_filter_s } else { 0.0 },
         }
     }
 
@@ -62,15 +70,15 @@ impl Governor {
     #[inline]
     pub fn rates(&self, nu: f64, x_i: f64, y: f64, nu_meas_state: f64) -> GovernorRates {
         let (nu_meas, d_meas) =
-            if self.tau_n_s > 0.0 { (nu_meas_state, (nu - nu_meas_state) / self.tau_n_s) } else { (nu, 0.0) };
+            if self.tau_n_s > 0.0 { (nu_meas_state, (nu - nu_meas_state) * self.filter_per_s) } else { (nu, 0.0) };
         if !self.enabled {
             return GovernorRates { x_i: 0.0, y: 0.0, nu_meas: d_meas };
         }
         let (raw, e) = self.reference(x_i, nu_meas);
         let frozen = (raw > self.y_max && e > 0.0) || (raw < self.y_min && e < 0.0);
-        let dx_i = if frozen { 0.0 } else { self.kp / self.ti_s * e };
+        let dx_i = if frozen { 0.0 } else { self.ki * e };
         let y_ref = raw.clamp(self.y_min, self.y_max);
-        let mut dy = ((y_ref - y) / self.servo_s).clamp(-self.rate, self.rate);
+        let mut dy = ((y_ref - y) * self.servo_per_s).clamp(-self.rate, self.rate);
         if (y >= self.y_max && dy > 0.0) || (y <= self.y_min && dy < 0.0) {
             dy = 0.0;
         }

@@ -390,7 +390,8 @@ impl BusUnit for GridFollowing {
     }
 
     fn after_step(&mut self, t: f64, x: &mut [f64], _nu_g: f64) {
-        x[SOC] = self.store.clamp(x[SOC]);
+        let soc = self.store.clamp(x[SOC]);
+        super::set_state(&mut x[SOC], soc);
         let Some(sup) = self.p.support else { return };
         let s = self.signals(t, x);
         let reached = |v: f64, target: f64| (v - target).abs() <= 1e-12;

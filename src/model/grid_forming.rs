@@ -469,9 +469,11 @@ impl BusUnit for GridForming {
     }
 
     fn after_step(&mut self, t: f64, x: &mut [f64], _nu_g: f64) {
-        x[SOC] = self.store.clamp(x[SOC]);
+        let soc = self.store.clamp(x[SOC]);
+        super::set_state(&mut x[SOC], soc);
         let ((lo, _), (hi, _)) = self.bounds_at(x[SOC]);
-        x[DELTA] = x[DELTA].clamp(lo, hi);
+        let delta = x[DELTA].clamp(lo, hi);
+        super::set_state(&mut x[DELTA], delta);
         let p_e = self.p.curve.power(x[DELTA]);
         self.output.push(t, p_e);
     }

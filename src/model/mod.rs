@@ -44,6 +44,23 @@ pub struct Signals {
 /// speed (rpm), then the internal signals in `channel_names` order.
 pub const ROW_HEAD: usize = 3;
 
+/// Sets a state to `value` (a post-step clamp's result) only when its bits change. The
+/// integrator compares the state after the hook with the one before, and re-reading a store
+/// just written stalls the load; a clamp that does not bind (nearly every step) writes nothing.
+#[inline]
+pub fn set_state(x: &mut f64, value: f64) {
+    if x.to_bits() != value.to_bits() {
+        *x = value;
+    }
+}
+
+/// A recorded value without a "-0" (a branch that is off multiplies by a zero gain): applied to
+/// the values before they are stored, so the row is written once.
+#[inline]
+pub fn no_negative_zero(v: f64) -> f64 {
+    v + 0.0
+}
+
 /// Writes the standard signals into the head of a recorded row.
 #[inline]
 fn put_head(row: &mut [f64], s: Signals) {

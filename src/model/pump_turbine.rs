@@ -44,6 +44,9 @@ pub struct Parametric {
     pub b1: f64,
     pub y_p: f64,
     pub k_yp: f64,
+    /// 1/(1 − c_q) and 1/(1 − q_nl), computed once by [`Parametric::from_section`].
+    head_gain: f64,
+    power_gain: f64,
 }
 
 impl Parametric {
@@ -59,20 +62,22 @@ impl Parametric {
             b1: s.pump_b1,
             y_p: s.pump_opening_pu,
             k_yp: s.pump_opening_sensitivity,
+            head_gain: 1.0 / (1.0 - s.flow_speed_slope),
+            power_gain: 1.0 / (1.0 - s.no_load_flow_pu),
         }
     }
 
     /// Turbine quadrant: √h_t from the flow law (6), inverted explicitly.
     #[inline]
     pub fn turbine_sqrt_head(&self, q: f64, nu: f64, y: f64) -> f64 {
-        ((q / y.max(MIN_OPENING) - self.c_q * nu) / (1.0 - self.c_q)).max(MIN_SQRT_HEAD)
+        ((q / y.max(MIN_OPENING) - self.c_q * nu) * self.head_gain).max(MIN_SQRT_HEAD)
     }
 
     /// Turbine shaft power (7) at flow q, head h (through √h) and speed ν.
     #[inline]
     pub fn turbine_power(&self, q: f64, sqrt_h: f64, nu: f64) -> f64 {
         let x = nu / sqrt_h - self.n11_opt;
-        sqrt_h * sqrt_h * (q - self.q_nl * sqrt_h) * (1.0 - self.k_n * x * x) / (1.0 - self.q_nl)
+        sqrt_h * sqrt_h * (q - self.q_nl * sqrt_h) * (1.0 - self.k_n * x * x) * self.power_gain
     }
 
     /// Opening that passes flow q at head h and speed ν (inverse of the flow law).

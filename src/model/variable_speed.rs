@@ -17,6 +17,7 @@ use super::pump_turbine::{Characteristic, Parametric, PumpTurbine};
 use super::rotor;
 use super::steady_state::solve_operating_points;
 use super::waterway::{self, Waterway, MAX_UNITS};
+use super::{no_negative_zero, set_state};
 use crate::config::unit::Mode;
 use crate::config::variable_speed::CharacteristicKind;
 use crate::config::UnitFile;
@@ -95,6 +96,8 @@ pub struct VariableSpeedStation {
     waterway: Waterway,
     machine: PumpTurbine,
     tau_f_s: f64,
+    /// 1/τ_f (used only when τ_f > 0).
+    filter_per_s: f64,
     x0: Vec<f64>,
     operating_points: [OperatingPoint; MAX_UNITS],
 }
@@ -156,17 +159,14 @@ impl VariableSpeedStation {
                 p0: specs[i].1 / pb,
                 tau_m_s: unit.rotor_tau_s(),
                 governor: Governor::new(&gov_section, gov_section.enabled.unwrap_or(!pump), pump, points[i].nu),
-                converter: Converter {
-                    tau_c_s: conv.tau_c_s,
-                    p_min: range[0] / pb,
-                    p_max: range[1] / pb,
-                    soft_limiter: conv.soft_limiter,
-                    nu_min_ss: speed.steady_range_rpm[0] / n_b,
-                    nu_max_ss: speed.steady_range_rpm[1] / n_b,
-                    nu_min_tr: speed.transient_range_rpm[0] / n_b,
-                    nu_max_tr: speed.transient_range_rpm[1] / n_b,
-                },
-                si: SyntheticInertia { kd_s: ctrl.kd_s, tau_d_s: ctrl.tau_d_s },
+                converter: Converter::new(
+                    conv.tau_c_s,
+                    [range[0] / pb, range[1] / pb],
+                    conv.soft_limiter,
+                    [speed.steady_range_rpm[0] / n_b, speed.steady_range_rpm[1] / n_b],
+                    [speed.transient_range_rpm[0] / n_b, speed.transient_range_rpm[1] / n_b],
+                ),
+                si: SyntheticInertia::new(ctrl.kd_s, ctrl.tau_d_s),
                 fcr,
                 ffr: Ffr::new(&unit.ffr(), pb, f0).starting_at(u0),
                 afrr: Afrr::new(&unit.afrr(), pb),
@@ -180,6 +180,7 @@ impl VariableSpeedStation {
             waterway,
             machine,
             tau_f_s: unit.measurement().tau_f_s,
+            filter_per_s: 1.0 / unit.measurement().tau_f_s,
             x0: Vec::new(),
             operating_points: [points[0], *points.get(1).unwrap_or(&points[0])],
         };
@@ -301,7 +302,7 @@ impl VariableSpeedStation {
         us: &mut [UnitSignals; MAX_UNITS],
     ) {
         let u = self.measured(x, nu_g);
-        dx[U_MEAS] = if self.tau_f_s > 0.0 { (nu_g - 1.0 - x[U_MEAS]) / self.tau_f_s } else { 0.0 };
+        dx[U_MEAS] = if self.tau_f_s > 0.0 { (nu_g - 1.0 - x[U_MEAS]) * self.filter_per_s } else { 0.0 };
         let mut heads = [0.0; MAX_UNITS];
         for (k, head) in heads.iter_mut().enumerate().take(self.n) {
             let m = &self.units[k];
@@ -327,10 +328,15 @@ impl VariableSpeedStation {
         let u = self.measured(x, nu_g);
         for k in 0..self.n {
             let b = self.base(k);
-            x[b + Y] = self.units[k].governor.clamp_opening(x[b + Y]);
-            x[b + NU] = x[b + NU].max(MIN_SPEED_PU);
             let c = &self.units[k].converter;
-            x[b + PE] = x[b + PE].clamp(c.p_min, c.p_max);
+            let (y, nu, p_e) = (
+                self.units[k].governor.clamp_opening(x[b + Y]),
+                x[b + NU].max(MIN_SPEED_PU),
+                x[b + PE].clamp(c.p_min, c.p_max),
+            );
+            set_state(&mut x[b + Y], y);
+            set_state(&mut x[b + NU], nu);
+            set_state(&mut x[b + PE], p_e);
             self.units[k].ffr.after_step(t, u);
         }
     }
@@ -419,7 +425,7 @@ impl VariableSpeedStation {
                 flags[1],
                 flags[2],
             ];
-            extra[..vals.len()].copy_from_slice(&vals);
+            extra[..vals.len()].copy_from_slice(&vals.map(no_negative_zero));
         } else {
             let head = [
                 us[0].p_e * pb,
@@ -436,17 +442,13 @@ impl VariableSpeedStation {
                 flags[1],
                 flags[2],
             ];
-            extra[..head.len()].copy_from_slice(&head);
+            extra[..head.len()].copy_from_slice(&head.map(no_negative_zero));
             for (k, s) in us.iter().enumerate() {
                 let vals =
                     [s.p_m * pb, s.y, s.head, s.q, s.dp_si * pb, s.dp_fcr * pb, s.dp_ffr * pb, s.dp_afrr * pb, s.k_nu];
                 let at = head.len() + k * vals.len();
-                extra[at..at + vals.len()].copy_from_slice(&vals);
+                extra[at..at + vals.len()].copy_from_slice(&vals.map(no_negative_zero));
             }
-        }
-        // No "-0" in a trace (a branch that is off multiplies by a zero gain).
-        for v in extra.iter_mut() {
-            *v += 0.0;
         }
         // Station speed: the speed whose kinetic energy on the station rating equals the sum
         // of the rotors' (the unit's own speed for a single unit).

@@ -44,6 +44,11 @@ pub struct Pipe {
     pub c_e: f64,
     /// Offset of the first segment flow.
     pub off: usize,
+    /// Per segment: 1/L, the loss, and 1/C of an interior node (0 when rigid), computed once
+    /// by [`Pipe::new`] (the right-hand side multiplies instead of dividing).
+    inv_l_seg: f64,
+    r_seg: f64,
+    inv_c_node: f64,
 }
 
 impl Pipe {
@@ -51,7 +56,20 @@ impl Pipe {
         let elastic = c.segments > 0;
         let n = if elastic { c.segments as usize } else { usize::from(!shared_rigid) };
         let t_e = c.length_m / c.wave_speed_m_s;
-        Self { n, t_w: c.water_time_s, r: c.loss_pu, c_e: if elastic { t_e * t_e / c.water_time_s } else { 0.0 }, off }
+        let c_e = if elastic { t_e * t_e / c.water_time_s } else { 0.0 };
+        // A shared rigid conduit (n = 0) has no segment: its coefficients stay 0.
+        let nf = n as f64;
+        let per_segment = |v: f64| if n == 0 { 0.0 } else { v };
+        Self {
+            n,
+            t_w: c.water_time_s,
+            r: c.loss_pu,
+            c_e,
+            off,
+            inv_l_seg: per_segment(nf / c.water_time_s),
+            r_seg: per_segment(c.loss_pu / nf.max(1.0)),
+            inv_c_node: if elastic { nf / c_e } else { 0.0 },
+        }
     }
 
     pub fn elastic(&self) -> bool {
@@ -90,20 +108,15 @@ impl Pipe {
     #[inline]
     fn derivatives(&self, x: &[f64], h_a: f64, h_b: f64, dx: &mut [f64]) {
         let n = self.n;
-        let nf = n as f64;
-        let (l_seg, r_seg) = (self.t_w / nf, self.r / nf);
         let heads = self.off + n;
         for k in 0..n {
             let up = if k == 0 { h_a } else { x[heads + k - 1] };
             let down = if k + 1 == n { h_b } else { x[heads + k] };
             let q = x[self.off + k];
-            dx[self.off + k] = (up - down - r_seg * sq(q)) / l_seg;
+            dx[self.off + k] = (up - down - self.r_seg * sq(q)) * self.inv_l_seg;
         }
-        if n > 1 {
-            let c_node = self.c_e / nf;
-            for j in 1..n {
-                dx[heads + j - 1] = (x[self.off + j - 1] - x[self.off + j]) / c_node;
-            }
+        for j in 1..n {
+            dx[heads + j - 1] = (x[self.off + j - 1] - x[self.off + j]) * self.inv_c_node;
         }
     }
 
@@ -142,6 +155,16 @@ pub struct Waterway {
     h_m: usize,
     h_d: usize,
     dim: usize,
+    /// 1/n, 1/T_b, 1/C_u, 1/C_l, 1/C_m, 1/C_d (0 for a node without compliance) and the
+    /// inverse of the rigid column's water time T_up + T_dn + T_b/n of eq. (4), computed once by
+    /// [`Waterway::from_section`]: the right-hand side multiplies instead of dividing.
+    inv_n: f64,
+    inv_t_b: f64,
+    inv_c_u: f64,
+    inv_c_l: f64,
+    inv_c_m: f64,
+    inv_c_d: f64,
+    inv_column: f64,
 }
 
 impl Waterway {
@@ -163,23 +186,39 @@ impl Waterway {
         off += usize::from(penstock.elastic());
         let h_d = off;
         off += usize::from(downstream.elastic());
+        let nf = n_units as f64;
+        let t_b = k.branch.water_time_s;
+        let t_up = if penstock.elastic() { 0.0 } else { penstock.t_w };
+        let t_dn = if downstream.elastic() { 0.0 } else { downstream.t_w };
+        let inv = |c: f64| if c > 0.0 { 1.0 / c } else { 0.0 };
+        let (c_u, c_l) = (
+            c_u + headrace.end_compliance() + penstock.end_compliance(),
+            c_l + downstream.end_compliance() + tailrace.end_compliance(),
+        );
         Self {
             n_units,
             h_ur: s.gross_head_m / s.head_base_m,
             h_lr: 0.0,
             headrace,
             penstock,
-            t_b: k.branch.water_time_s,
+            t_b,
             r_b: k.branch.loss_pu,
             downstream,
             tailrace,
-            c_u: c_u + headrace.end_compliance() + penstock.end_compliance(),
-            c_l: c_l + downstream.end_compliance() + tailrace.end_compliance(),
+            c_u,
+            c_l,
             c_m: penstock.end_compliance(),
             c_d: downstream.end_compliance(),
             h_m,
             h_d,
             dim: off,
+            inv_n: 1.0 / nf,
+            inv_t_b: 1.0 / t_b,
+            inv_c_u: 1.0 / c_u,
+            inv_c_l: 1.0 / c_l,
+            inv_c_m: inv(penstock.end_compliance()),
+            inv_c_d: inv(downstream.end_compliance()),
+            inv_column: 1.0 / (t_up + t_dn + t_b / nf),
         }
     }
 
@@ -219,38 +258,32 @@ impl Waterway {
     /// `h_t[i]`: eq. (4) on the rigid part between the nearest state heads.
     #[inline]
     pub fn derivatives(&self, x: &[f64], h_t: &[f64; MAX_UNITS], dx: &mut [f64]) {
-        let n = self.n_units as f64;
         let q_total = self.net_flow(x);
         let (h_u, h_l) = (x[H_U], x[H_L]);
-        let (h_up, t_up, r_up) =
-            if self.penstock.elastic() { (x[self.h_m], 0.0, 0.0) } else { (h_u, self.penstock.t_w, self.penstock.r) };
-        let (h_dn, t_dn, r_dn) = if self.downstream.elastic() {
-            (x[self.h_d], 0.0, 0.0)
-        } else {
-            (h_l, self.downstream.t_w, self.downstream.r)
-        };
+        let (h_up, r_up) = if self.penstock.elastic() { (x[self.h_m], 0.0) } else { (h_u, self.penstock.r) };
+        let (h_dn, r_dn) = if self.downstream.elastic() { (x[self.h_d], 0.0) } else { (h_l, self.downstream.r) };
         let mut sum_branch = 0.0;
         for i in 0..self.n_units {
             sum_branch += h_t[i] + self.r_b * sq(x[Q_UNIT + i]);
         }
-        let sum_dot = (h_up - h_dn - (r_up + r_dn) * sq(q_total) - sum_branch / n) / (t_up + t_dn + self.t_b / n);
-        let delta = (self.t_b * sum_dot + sum_branch) / n;
+        let sum_dot = (h_up - h_dn - (r_up + r_dn) * sq(q_total) - sum_branch * self.inv_n) * self.inv_column;
+        let delta = (self.t_b * sum_dot + sum_branch) * self.inv_n;
         for i in 0..self.n_units {
-            dx[Q_UNIT + i] = (delta - h_t[i] - self.r_b * sq(x[Q_UNIT + i])) / self.t_b;
+            dx[Q_UNIT + i] = (delta - h_t[i] - self.r_b * sq(x[Q_UNIT + i])) * self.inv_t_b;
         }
         self.headrace.derivatives(x, self.h_ur, h_u, dx);
         self.tailrace.derivatives(x, h_l, self.h_lr, dx);
         if self.penstock.elastic() {
             self.penstock.derivatives(x, h_u, x[self.h_m], dx);
-            dx[self.h_m] = (self.penstock.last_flow(x) - q_total) / self.c_m;
+            dx[self.h_m] = (self.penstock.last_flow(x) - q_total) * self.inv_c_m;
         }
         if self.downstream.elastic() {
             self.downstream.derivatives(x, x[self.h_d], h_l, dx);
-            dx[self.h_d] = (q_total - self.downstream.first_flow(x)) / self.c_d;
+            dx[self.h_d] = (q_total - self.downstream.first_flow(x)) * self.inv_c_d;
         }
         let (out_u, in_l) = self.tank_flows(x);
-        dx[H_U] = (self.headrace_flow(x) - out_u) / self.c_u;
-        dx[H_L] = (in_l - self.tailrace_flow(x)) / self.c_l;
+        dx[H_U] = (self.headrace_flow(x) - out_u) * self.inv_c_u;
+        dx[H_L] = (in_l - self.tailrace_flow(x)) * self.inv_c_l;
     }
 
     /// Steady heads for a net flow (model-spec §10.1): tank levels and the head available to

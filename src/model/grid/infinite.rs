@@ -17,9 +17,13 @@ pub struct FrequencyProfile {
     nominal_hz: f64,
     /// Index of the segment of the last lookup (`times_s[i] <= t < times_s[i + 1]`).
     cursor: Cell<usize>,
+    /// The last (t, ν_g) asked for: the post-step hook and the next step's first stage ask for
+    /// the time the step's last evaluation asked for.
+    last: Cell<(f64, f64)>,
 }
 
-/// Two profiles are equal when their points and nominal frequency are; the cursor is a cache.
+/// Two profiles are equal when their points and nominal frequency are; the cursor and the last
+/// value are caches.
 impl PartialEq for FrequencyProfile {
     fn eq(&self, other: &Self) -> bool {
         self.times_s == other.times_s && self.deviation_hz == other.deviation_hz && self.nominal_hz == other.nominal_hz
@@ -35,6 +39,7 @@ impl FrequencyProfile {
             deviation_hz: points.iter().map(|p| p[1]).collect(),
             nominal_hz,
             cursor: Cell::new(0),
+            last: Cell::new((f64::NAN, f64::NAN)),
         }
     }
 
@@ -69,7 +74,13 @@ impl FrequencyProfile {
     /// Grid speed ν_g at `t`, per unit of nominal frequency.
     #[inline]
     pub fn nu_g(&self, t: f64) -> f64 {
-        1.0 + self.deviation_hz(t) / self.nominal_hz
+        let (t_last, nu_last) = self.last.get();
+        if t.to_bits() == t_last.to_bits() {
+            return nu_last;
+        }
+        let nu = 1.0 + self.deviation_hz(t) / self.nominal_hz;
+        self.last.set((t, nu));
+        nu
     }
 
     pub fn nominal_hz(&self) -> f64 {
