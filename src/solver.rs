@@ -379,6 +379,8 @@ pub fn integrate_with<D: Dynamics + ?Sized>(
     // Length of the step that reached x with the history still smooth (0: start it again).
     let mut h_prev = 0.0;
     let mut breaks = grid.breaks.iter().peekable();
+    // The model's discrete state as the last post-step hook left it (only the hook switches it).
+    let mut fingerprint = sys.discrete_state();
     let ts = grid.times();
     let record = !row.is_empty();
     for (n, w) in ts.windows(2).enumerate() {
@@ -417,7 +419,6 @@ pub fn integrate_with<D: Dynamics + ?Sized>(
                 });
             }
         }
-        let before = sys.discrete_state();
         // The state before the hook: an accepted prediction is still in `adams.predicted`.
         let unhooked: &[f64] = if evaluated {
             &adams.predicted
@@ -429,7 +430,8 @@ pub fn integrate_with<D: Dynamics + ?Sized>(
         // A clamp that moved the state or a discrete switch breaks the history's smoothness, and
         // the evaluation at the prediction no longer describes the state observed. (Bit by bit,
         // without an early exit: the comparison vectorises.)
-        let same = sys.discrete_state() == before
+        let before = std::mem::replace(&mut fingerprint, sys.discrete_state());
+        let same = fingerprint == before
             && unhooked.iter().zip(x.iter()).fold(true, |ok, (a, b)| ok & (a.to_bits() == b.to_bits()));
         if same {
             h_prev = h;

@@ -249,8 +249,11 @@ impl VariableSpeedStation {
         }
     }
 
-    /// The controller and machine of unit k at state x.
-    #[inline]
+    /// The controller and machine of unit k at state x. Always inlined: returned through memory,
+    /// the signals were stored field by field and re-read in pairs by the caller's copy, a load
+    /// that cannot be forwarded from the stores (a tenth of the right-hand side's time).
+    #[allow(clippy::inline_always)] // measured: case_dfim_waterway 0.975 → 0.944 ms
+    #[inline(always)]
     fn unit_signals(&self, k: usize, t: f64, x: &[f64], u: f64) -> UnitSignals {
         let m = &self.units[k];
         let b = self.base(k);
