@@ -429,9 +429,10 @@ pub struct ValidateArgs {
     /// the calibrated unit file is written into the report folder.
     #[arg(long, value_name = "KEY,…", value_delimiter = ',')]
     pub fit: Vec<String>,
-    /// Integration step of the replay, s, in (0, 0.01].
-    #[arg(long, value_name = "S", default_value_t = 5e-3, allow_negative_numbers = true)]
-    pub step: f64,
+    /// Integration step of the replay, s, in (0, 0.01] [default: the longest of 5, 2, 1, 0.5,
+    /// 0.2 and 0.1 ms that the unit's time constants allow].
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub step: Option<f64>,
     /// Event detection: smallest |RoCoF| of an event, pu of nominal frequency per second
     /// [default: 0.002].
     #[arg(long = "min-rocof-pu", value_name = "PU_PER_S")]

@@ -485,7 +485,7 @@ def validate(
     fit: Union[str, Iterable[str], None] = None,
     out: Optional[PathLike] = None,
     formats: Union[str, Iterable[str]] = ("json",),
-    step_s: float = 5e-3,
+    step_s: Optional[float] = None,
     min_rocof_pu_per_s: Optional[float] = None,
     max_steps: Optional[int] = None,
     max_memory_mb: Optional[int] = None,
@@ -500,7 +500,9 @@ def validate(
     a TOML file), with τ_eff of model and recording reconciled. ``fit`` names unit-file keys to
     calibrate (``"controller.kd_s"`` or a list); with ``out`` the report folder (and the
     calibrated unit file) is written there. The options are the command's flags of the same
-    names (``--step``, ``--min-rocof-pu``, ``--power-sign``); errors name those flags.
+    names (``--step``, ``--min-rocof-pu``, ``--power-sign``); errors name those flags. Without
+    ``step_s`` the replay takes the longest of 5, 2, 1, 0.5, 0.2 and 0.1 ms that the unit's
+    time constants allow.
     """
     keys = [fit] if isinstance(fit, str) else list(fit or [])
     keys = [k.strip() for part in keys for k in part.split(",") if k.strip()]

@@ -123,10 +123,11 @@ def validate(
     fit: Union[str, Iterable[str], None] = ...,
     out: Optional[PathLike] = ...,
     formats: Union[str, Iterable[str]] = ...,
-    step_s: float = ...,
+    step_s: Optional[float] = ...,
     min_rocof_pu_per_s: Optional[float] = ...,
     max_steps: Optional[int] = ...,
     max_memory_mb: Optional[int] = ...,
+    power_sign: Optional[str] = ...,
 ) -> Validation: ...
 def check(
     baseline: Union[PathLike, Scorecard],

@@ -72,10 +72,11 @@ def validate(
     fit: List[str] = ...,
     out: Optional[str] = ...,
     formats: List[str] = ...,
-    step_s: float = ...,
+    step_s: Optional[float] = ...,
     min_rocof_pu: Optional[float] = ...,
     max_steps: Optional[int] = ...,
     max_memory_mb: Optional[int] = ...,
+    power_sign: Optional[str] = ...,
 ) -> Tuple[str, bool, str]: ...
 def check_scores(
     baseline_path: Optional[str],

@@ -431,7 +431,7 @@ fn score_table(
 /// report folder only when `out` is given.
 #[pyfunction]
 #[pyo3(signature = (unit, recording, columns=None, units=None, thresholds="field-test".to_owned(),
-    fit=Vec::new(), out=None, formats=Vec::new(), step_s=5e-3, min_rocof_pu=None, max_steps=None,
+    fit=Vec::new(), out=None, formats=Vec::new(), step_s=None, min_rocof_pu=None, max_steps=None,
     max_memory_mb=None, power_sign=None))]
 fn validate(
     py: Python<'_>,
@@ -443,7 +443,7 @@ fn validate(
     fit: Vec<String>,
     out: Option<PathBuf>,
     formats: Vec<String>,
-    step_s: f64,
+    step_s: Option<f64>,
     min_rocof_pu: Option<f64>,
     max_steps: Option<u64>,
     max_memory_mb: Option<u64>,

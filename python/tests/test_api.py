@@ -180,6 +180,9 @@ def test_validate_is_the_command_s(recorded: Path, tmp_path: Path) -> None:
     v = isc.validate(UNIT_KD8, rec)
     assert v.to_json() == (tmp_path / "cmd/validation.json").read_text(encoding="utf-8")
     assert v.passed and bool(v) and v.to_dict()["pass"] is True
+    # Without step_s, the longest step the unit allows (the DFIM's 5 ms); a given one is kept.
+    assert v.to_dict()["step_s"] == 0.005
+    assert isc.validate(UNIT_KD8, rec, step_s=0.002).to_dict()["step_s"] == 0.002
     assert "PASS: the model reproduces the recording" in v.summary
     # The unit with K_d halved does not reproduce it: a result (the command's exit 1), not an error.
     halved = UNIT_KD8.read_text(encoding="utf-8").replace("kd_s = 8.0", "kd_s = 4.0", 1)

@@ -41,8 +41,9 @@ pub struct ValidateRequest {
     pub recording_path: PathBuf,
     pub import: ImportOptions,
     pub thresholds: ThresholdTable,
-    /// Integration step of the replay, s.
-    pub step_s: f64,
+    /// Integration step of the replay, s; `None`: the longest of [`REPLAY_STEPS_S`] the unit's
+    /// time constants allow.
+    pub step_s: Option<f64>,
     /// Dotted unit-file keys to calibrate (`controller.kd_s`); empty: no fit.
     pub fit: Vec<String>,
     /// Event detection threshold, pu/s of nominal frequency (default: the detector's).
@@ -256,9 +257,30 @@ fn mean_over(t: &[f64], y: &[f64], from: f64, to: f64) -> Option<f64> {
     finite(v.iter().sum::<f64>() / v.len() as f64)
 }
 
+/// The replay steps tried, longest first, when `--step` is not given: a replay of a
+/// 10-minute record at 5 ms is 120 000 steps, and a converter's fast loops (a 10 Hz PLL, a
+/// 20 ms power lag) need a shorter one (model-spec §11: every integrated time constant at
+/// least two steps).
+pub const REPLAY_STEPS_S: [f64; 6] = [5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4];
+
+/// The longest of [`REPLAY_STEPS_S`] at which the unit document builds on the profile without a
+/// problem of the step: a key refused there and not at the shortest step (a mode too fast for
+/// the step, a time constant shorter than two steps). The shortest when none is free of them:
+/// the replay then names `--step`. A problem of the unit itself is left to the replay to name.
+fn replay_step(doc: &toml::Value, profile: &ProfileFile) -> f64 {
+    let shortest = REPLAY_STEPS_S[REPLAY_STEPS_S.len() - 1];
+    let Ok(unit) = doc.clone().try_into::<UnitFile>() else { return REPLAY_STEPS_S[0] };
+    let refused = |h: f64| -> Vec<String> {
+        build_case(&unit, profile, h).err().unwrap_or_default().into_iter().map(|p| p.key).collect()
+    };
+    let always = refused(shortest);
+    REPLAY_STEPS_S.into_iter().find(|&h| refused(h).iter().all(|k| always.contains(k))).unwrap_or(shortest)
+}
+
 /// Loads, replays, compares and (with `fit`) calibrates.
 pub fn validate(req: &ValidateRequest) -> Result<Validation> {
-    crate::config::SolverSection::check_step(req.step_s).map_err(|r| Error::Usage(format!("--step: {r}")))?;
+    let step = req.step_s.map(crate::config::SolverSection::check_step).transpose();
+    step.map_err(|r| Error::Usage(format!("--step: {r}")))?;
     let (unit, _) = load_hashed::<UnitFile>(&req.unit_path)?;
     let unit_doc = read_value(&req.unit_path, "unit")?;
     let decl = declaration(&unit, None);
@@ -312,7 +334,8 @@ pub fn validate(req: &ValidateRequest) -> Result<Validation> {
         }
     }
     let profile = recorded_profile(&format!("recording-{}", unit.id), &trace, f0, rec)?;
-    let replay = Replay { unit_doc: doc, profile, step_s: req.step_s, time_s: t.clone() };
+    let step_s = req.step_s.unwrap_or_else(|| replay_step(&doc, &profile));
+    let replay = Replay { unit_doc: doc, profile, step_s, time_s: t.clone() };
     let sim = replay.run(&[]).map_err(|m| replay_error(&req.unit_path, rec, &m))?;
     let fitted = if req.fit.is_empty() {
         None
@@ -344,7 +367,7 @@ pub fn validate(req: &ValidateRequest) -> Result<Validation> {
         rated_power_mw: rated_mw,
         rated_speed_rpm: rated_rpm,
         nominal_frequency_hz: f0,
-        step_s: req.step_s,
+        step_s,
         thresholds: th.clone(),
         initial_power_mw: p0,
         initial_speed_rpm: s0,

@@ -60,7 +60,7 @@ fn unit_text(name: &str, replace: &[(&str, &str)]) -> String {
     text
 }
 
-fn request(unit: &Path, rec: &Path, fit: &[&str], step_s: f64) -> ValidateRequest {
+fn request(unit: &Path, rec: &Path, fit: &[&str], step_s: Option<f64>) -> ValidateRequest {
     ValidateRequest {
         unit_path: unit.to_owned(),
         recording_path: rec.to_owned(),
@@ -85,7 +85,7 @@ fn case(truth: &str, rate_hz: f64, speed: bool) -> Case {
 
 fn run(c: &Case, name: &str, text: &str, fit: &[&str]) -> validate::Validation {
     let u = c.files.write(&format!("{name}.toml"), text);
-    validate::validate(&request(&u, &c.rec, fit, 5e-3)).unwrap()
+    validate::validate(&request(&u, &c.rec, fit, Some(5e-3))).unwrap()
 }
 
 fn kd8(replace: &[(&str, &str)]) -> String {
@@ -99,10 +99,39 @@ fn kd8(replace: &[(&str, &str)]) -> String {
 fn a_replay_step_too_long_for_the_unit_names_the_flag() {
     let c = case(&unit_text("gfl-bess-si", &[]), 50.0, false);
     let u = bundled("units/gfl-bess-si.toml");
-    let err =
-        validate::validate(&request(&u, &c.rec, &[], 5e-3)).map(|v| v.pass).expect_err("5 ms is too long").to_string();
+    let err = validate::validate(&request(&u, &c.rec, &[], Some(5e-3)))
+        .map(|v| v.pass)
+        .expect_err("5 ms is too long")
+        .to_string();
     assert!(err.contains("--step: step 0.005 s is too long for the 10 Hz PLL"), "{err}");
     assert!(!err.contains("suite.solver"), "{err}");
+}
+
+/// Without `--step` the replay takes the longest step the unit allows: the grid-following
+/// battery, refused at 5 ms above, validates at 2 ms (its 10 Hz PLL needs ω_n·h ≤ 0.2, at most
+/// 3.2 ms), one whose power lag is 5 ms at 2 ms too (two steps of 2.5 ms at most), one whose
+/// lag is 3 ms at 1 ms, and
+/// the DFIM keeps 5 ms. The step taken is in the report.
+#[test]
+fn without_a_step_the_replay_takes_the_longest_the_unit_allows() {
+    let c = case(&unit_text("gfl-bess-si", &[]), 50.0, false);
+    let v = validate::validate(&request(&bundled("units/gfl-bess-si.toml"), &c.rec, &[], None)).unwrap();
+    assert_eq!(v.step_s, 2e-3);
+    let quick = unit_text("gfl-bess-si", &[("tau_c_s = 0.02", "tau_c_s = 0.005")]);
+    let c = case(&quick, 50.0, false);
+    let u = c.files.write("quick.toml", &quick);
+    let v = validate::validate(&request(&u, &c.rec, &[], None)).unwrap();
+    assert_eq!(v.step_s, 2e-3);
+    let quicker = unit_text("gfl-bess-si", &[("tau_c_s = 0.02", "tau_c_s = 0.003")]);
+    let c = case(&quicker, 50.0, false);
+    let u = c.files.write("quicker.toml", &quicker);
+    let v = validate::validate(&request(&u, &c.rec, &[], None)).unwrap();
+    assert_eq!(v.step_s, 1e-3);
+    let c = case(&kd8(&[]), 50.0, false);
+    let u = c.files.write("kd8.toml", &kd8(&[]));
+    let v = validate::validate(&request(&u, &c.rec, &[], None)).unwrap();
+    assert_eq!(v.step_s, 5e-3);
+    assert!(v.pass, "{:?}", v.failures);
 }
 
 /// A recording that counts consumption as positive validates with `power_sign` consumption
@@ -119,9 +148,9 @@ fn a_consumption_positive_recording_validates_with_its_sign() {
     }
     let rec = c.files.write("flipped.csv", &flipped);
     let u = c.files.write("same.toml", &kd8(&[]));
-    let want = validate::validate(&request(&u, &c.rec, &[], 5e-3)).unwrap();
+    let want = validate::validate(&request(&u, &c.rec, &[], Some(5e-3))).unwrap();
     assert!(want.pass, "{:?}", want.failures);
-    let mut req = request(&u, &rec, &[], 5e-3);
+    let mut req = request(&u, &rec, &[], Some(5e-3));
     let err = validate::validate(&req).map(|v| v.pass).expect_err("a replay from the wrong sign").to_string();
     assert!(
         err.contains("has the opposite sign of the unit file's initial_power_mw")
@@ -386,8 +415,8 @@ fn a_threshold_file_uses_dycovs_names_and_a_bad_one_is_named() {
 fn fit_refuses_a_key_without_a_bound_or_not_in_the_file() {
     let c = case(&kd8(&[]), 1.0, true);
     let u = c.files.write("u.toml", &kd8(&[]));
-    let e = validate::validate(&request(&u, &c.rec, &["name"], 5e-3)).unwrap_err().to_string();
+    let e = validate::validate(&request(&u, &c.rec, &["name"], Some(5e-3))).unwrap_err().to_string();
     assert!(e.contains("--fit name: the unit file's validation rules give this key no range"), "{e}");
-    let e = validate::validate(&request(&u, &c.rec, &["fcr.droop"], 5e-3)).unwrap_err().to_string();
+    let e = validate::validate(&request(&u, &c.rec, &["fcr.droop"], Some(5e-3))).unwrap_err().to_string();
     assert!(e.contains("--fit fcr.droop:") && e.contains("has no number at this key"), "{e}");
 }
