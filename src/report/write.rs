@@ -476,7 +476,7 @@ fn clean_stale_folders(target: &Path, legacy_marker: &str) -> Vec<PathBuf> {
         let ours = match &manifest {
             Some(m) if m.state == State::Staging => m.pid == Some(pid),
             Some(m) => manifest_foreign(&path, m).is_ok_and(|f| f.is_none()),
-            None => legacy_foreign(&path, legacy_marker).is_ok_and(|f| f.is_none()),
+            None => unborn(&path, pid) || legacy_foreign(&path, legacy_marker).is_ok_and(|f| f.is_none()),
         };
         if !ours {
             continue;
@@ -491,6 +491,22 @@ fn clean_stale_folders(target: &Path, legacy_marker: &str) -> Vec<PathBuf> {
         }
     }
     done
+}
+
+/// Whether a staging folder of `pid` is one its run was killed in before its manifest landed:
+/// the folder is made, then the manifest written by [`write_atomic`] (its temporary file, then a
+/// rename), so such a folder holds nothing but, at most, that temporary file.
+fn unborn(dir: &Path, pid: u32) -> bool {
+    let temp = sibling(Path::new(MANIFEST_FILE), TMP, pid);
+    let Ok(entries) = fs::read_dir(dir) else { return false };
+    let mut entries = entries.map(|e| e.map(|e| (e.file_name(), e.file_type())));
+    let held = entries.next();
+    let one_more = entries.next();
+    match (held, one_more) {
+        (None, _) => true,
+        (Some(Ok((name, Ok(kind)))), None) => kind.is_file() && Path::new(&name) == temp.as_path(),
+        _ => false,
+    }
 }
 
 /// A report folder being filled; [`StagedDir::commit`] swaps it into place, dropping it without

@@ -414,9 +414,22 @@ fn stale_staging_folders_and_temporary_files_of_dead_processes_are_removed_by_th
     // A staging folder of an older version (no manifest, only the tool's names).
     let legacy = tmp.path().join(format!(".out.partial-{}", dead_pid()));
     legacy_report(&legacy);
+    // Runs killed between making their staging folder and renaming its manifest into it: the
+    // folder empty, or holding only the manifest's temporary file (these stayed for good, and
+    // failed the kill test under load). With a file of anyone's beside that: kept.
+    let unborn = [dead_pid(), dead_pid(), dead_pid()].map(|pid| (pid, tmp.path().join(format!(".out.partial-{pid}"))));
+    for (pid, dir) in &unborn {
+        std::fs::create_dir(dir).unwrap();
+        if dir != &unborn[0].1 {
+            std::fs::write(dir.join(format!(".{MANIFEST_FILE}.tmp-{pid}")), "{\"tool\":").unwrap();
+        }
+    }
+    std::fs::write(unborn[2].1.join("notes.txt"), "mine").unwrap();
     let r = run_suite(tmp.path(), &tmp.path().join("out"));
     assert_eq!(r.end, End::Code(0), "{}", r.stderr);
     assert!(!stale.exists() && !legacy.exists(), "stale staging of a dead process removed");
+    assert!(!unborn[0].1.exists() && !unborn[1].1.exists(), "a staging folder killed before its manifest removed");
+    assert!(unborn[2].1.join("notes.txt").exists(), "a folder with a file that is not the manifest's kept");
     assert!(live.exists() && other.exists() && foreign.join("thesis.txt").exists());
 
     // A temporary file of a dead process beside a single output file.
