@@ -267,6 +267,23 @@ fn score_one_hour_recording_with_20_events(b: Bencher) {
     });
 }
 
+/// The same at a detection threshold within the recorder's noise (`score --min-rocof 0.01`:
+/// 0.01 Hz/s, where the 500 ms RoCoF of the 5 mHz noise has σ = 0.007 Hz/s).
+#[divan::bench(sample_count = 10)]
+fn score_one_hour_recording_at_a_threshold_within_the_noise(b: Bencher) {
+    let trace = hour_recording();
+    let unit = UnitFile::load(&profiles().join("units/frades2-dfim-kd8.toml")).expect("bundled unit loads");
+    let decl = declaration(&unit, None);
+    let f0 = decl.nominal_frequency_hz;
+    b.bench(|| {
+        let (windows, _) =
+            detect_events(&trace, &DetectOptions { nominal_frequency_hz: f0, min_rocof_pu_per_s: 0.01 / f0 });
+        let score = score_trace("hour", &trace, &decl, "detected", &windows, &Thresholds::default()).expect("scores");
+        assert_eq!(score.windows.len() + score.not_scored.len(), 40, "two ramps per event");
+        score
+    });
+}
+
 /// A COMTRADE FLOAT32 recording of 10 s of 3 × V and 3 × I at 10 kHz: 50 Hz falling at 1 Hz/s
 /// from 2 s to 4 s, 400 kV, 0.5 kA at cos φ = 0.95, channels labelled by phase.
 fn three_phase_recording(dir: &std::path::Path) -> PathBuf {

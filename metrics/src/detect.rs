@@ -211,6 +211,8 @@ fn onset_on_quiet_noise(trace: &Trace, start_s: f64, rocof_hz_per_s: f64) -> Opt
 /// the sample indices `knots`; returns the sum of squared residuals and the segment slopes
 /// (`knots.len() + 1` of them, the first before the first knot).
 fn hinge_fit(t: &[f64], y: &[f64], lo: usize, hi: usize, knots: &[usize]) -> Option<(f64, Vec<f64>)> {
+    #[cfg(test)]
+    tests::FITTED.with(|n| n.set(n.get() + hi - lo));
     let m = knots.len() + 2;
     let (ta, ya) = (t[lo], y[lo]);
     let kt: Vec<f64> = knots.iter().map(|&k| t[k] - ta).collect();
@@ -584,6 +586,20 @@ fn threshold_runs(r500: &[Option<f64>], thr: f64) -> Vec<(usize, usize, f64)> {
     runs
 }
 
+/// Whether a run of the 500 ms RoCoF over the threshold (samples `a..=b`) is more than the
+/// recorder's noise: the slope of a line through the frequency over the run and the half
+/// window `half` on either side (the RoCoF is centred) passes [`significant`]. A threshold set
+/// within the noise (0.01 Hz/s on 5 mHz at 50 samples/s, where the 500 ms RoCoF of noise alone
+/// has σ = 0.007 Hz/s) lifts the noise over it every second; those runs made one cluster of
+/// the whole record, fitted knot by knot (an hour took minutes), and the final test dropped
+/// their segments anyway. A slow ramp is a long run, and its slope stands out over its length.
+fn stands_out(t: &[f64], f: &[f64], a: usize, b: usize, half: f64, sigma: f64) -> bool {
+    let (from, to) = (t[a] - half, t[b] + half);
+    let Some(line) = crate::numeric::fit_line(t, f, from, to) else { return true };
+    let samples = t.partition_point(|&x| x <= to) - t.partition_point(|&x| x < from);
+    significant(line.slope, samples, to.min(t[t.len() - 1]) - from.max(t[0]), sigma)
+}
+
 /// RoCoF events of the trace's frequency, each ramp a scoring window, with what was measured.
 pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<DetectedEvent>) {
     let t = trace.time_s();
@@ -600,9 +616,11 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
     let r250 = sliding_rocof(t, f, short);
     let r500 = sliding_rocof(t, f, effective_window_s(step, ROCOF_WINDOWS_S[1]));
 
-    let runs = threshold_runs(&r500, thr);
     // A fitted slope this many standard deviations of the recorder's noise is a ramp.
     let sigma = noise_sigma(f);
+    let half = 0.5 * effective_window_s(step, ROCOF_WINDOWS_S[1]);
+    let runs: Vec<_> =
+        threshold_runs(&r500, thr).into_iter().filter(|&(a, b, _)| stands_out(t, f, a, b, half, sigma)).collect();
     // Rough edges: where the 250 ms RoCoF, of the run's sign, is above half its peak, and the
     // ramps of their own beyond a gap (a second drop after a plateau), by `rough_edges`.
     let mut edges: Vec<(usize, usize)> = Vec::new();
@@ -701,6 +719,11 @@ pub fn detect_events(trace: &Trace, opts: &DetectOptions) -> (Vec<Window>, Vec<D
 mod tests {
     use super::*;
 
+    thread_local! {
+        /// Samples passed through [`hinge_fit`] on this thread: the detector's work.
+        pub(super) static FITTED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    }
+
     /// Deterministic Gaussian noise (xorshift64* and Box–Muller) so the tests never flake.
     struct Noise(u64);
     impl Noise {
@@ -788,6 +811,49 @@ mod tests {
         // 0.05 Hz/s is below the 0.1 Hz/s threshold of a 50 Hz unit.
         tr = down_up(0.05, 1.0, 1.0, 50.0, 0.0, 3);
         assert!(detect_events(&tr, &DetectOptions::new(50.0)).0.is_empty());
+    }
+
+    /// A threshold set within the recorder's noise (0.01 Hz/s on 5 mHz at 50 samples/s, where the
+    /// 500 ms RoCoF of noise alone has σ = 0.007 Hz/s) finds the events it finds above the
+    /// noise, one window a ramp, and fits no knot in the noise between them: the detector's work
+    /// stays within 3 times what it is at the default threshold (2 here: the events' runs are
+    /// longer). Before, the noise over the threshold made the record one cluster fitted knot by
+    /// knot: 68 M samples through the fits here against 46 k at the default, 47 s for an hour at
+    /// 50 samples/s, and a window of noise (242.32–243.18 s here).
+    #[test]
+    fn a_threshold_within_the_noise_fits_no_noise() {
+        let fs = 50.0;
+        let mut g = Noise(11);
+        let t: Vec<f64> = (0..=(300.0 * fs) as usize).map(|i| i as f64 / fs).collect();
+        let event = |x: f64| {
+            let s = (x - 60.0).rem_euclid(120.0);
+            if !(60.0..=250.0).contains(&x) || s >= 7.0 {
+                0.0
+            } else if s < 1.0 {
+                -s
+            } else if s < 6.0 {
+                -1.0
+            } else {
+                -1.0 + (s - 6.0)
+            }
+        };
+        let f: Vec<f64> = t.iter().map(|&x| 50.0 + event(x) + 0.005 * g.gauss()).collect();
+        let tr = Trace::new(t.clone(), f, vec![100.0; t.len()]).unwrap();
+        let work = |hz_per_s: f64| {
+            FITTED.with(|n| n.set(0));
+            let (w, _) =
+                detect_events(&tr, &DetectOptions { nominal_frequency_hz: 50.0, min_rocof_pu_per_s: hz_per_s / 50.0 });
+            (w, FITTED.with(std::cell::Cell::get))
+        };
+        let (at_default, default_work) = work(0.1);
+        let (low, low_work) = work(0.01);
+        let spans = |w: &[Window]| w.iter().map(|w| (w.start_s, w.end_s)).collect::<Vec<_>>();
+        assert_eq!(low.len(), 4, "{:?}", spans(&low));
+        for (w, (a, b)) in low.iter().zip([(60.0, 61.0), (66.0, 67.0), (180.0, 181.0), (186.0, 187.0)]) {
+            assert!((w.start_s - a).abs() <= 3.0 / fs && (w.end_s - b).abs() <= 3.0 / fs, "{:?}", spans(&low));
+        }
+        assert_eq!(spans(&low), spans(&at_default));
+        assert!(low_work <= 3 * default_work, "{low_work} samples fitted at 0.01 Hz/s, {default_work} at 0.1 Hz/s");
     }
 
     #[test]
