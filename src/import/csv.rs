@@ -363,15 +363,24 @@ fn layout(path: &Path, mut headers: Vec<String>, opts: &ImportOptions) -> Result
             (i, _) => Ok(i),
         }
     };
+    // A first line of numbers that names none of the columns: a file without its header row
+    // (an export that writes none), not a column to map.
+    let headless = headers.iter().all(|h| h.trim().parse::<f64>().is_ok());
     let find = |name: &str, key: &str| -> Result<usize> {
         lookup(name, key)?.ok_or_else(|| {
-            parse_error(
-                path,
+            let reason = if headless {
+                format!(
+                    "line 1 holds numbers ({}), not column names: the file has no header row; add one that names its \
+                     columns (e.g. `time_s,frequency_hz,power_mw`, or the names given to --columns)",
+                    headers.join(", ")
+                )
+            } else {
                 format!(
                     "line 1: no column `{name}` for {key} (the header has: {}); map it with --columns {key}=NAME",
                     headers.join(", ")
-                ),
-            )
+                )
+            };
+            parse_error(path, reason)
         })
     };
     let i_time = find(&cols.time, "time")?;

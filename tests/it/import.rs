@@ -558,6 +558,9 @@ fn bad_csv_input_exits_2_naming_file_and_line() {
     expect_exit_2(dir.path(), &p, &["--profile", profile.to_str().unwrap()], &["too few pre-event samples"]);
     let p = w("mapped.csv", "t;f;p\n0;50;280\n");
     expect_exit_2(dir.path(), &p, &["--columns", "time=t,frequency=f,power=P"], &["no column `P`", "t, f, p"]);
+    // An export that writes no header row: named as such, not as a column to map.
+    let p = w("headless.csv", good_rows);
+    expect_exit_2(dir.path(), &p, &[], &["line 1 holds numbers (0, 50, 280)", "no header row"]);
 }
 
 /// The first case of two scorecards has the same windows, and their `metrics` agree to 1e-9.
