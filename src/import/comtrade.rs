@@ -711,8 +711,8 @@ pub fn read_columns(path: &Path, opts: &ImportOptions, bases: &Bases) -> Result<
                 )
             })?,
         };
-        let k = rec.side_factor(i, opts.values)? * unit.factor(q, bases);
-        Ok(rec.stored(i).into_iter().map(|v| v * k).collect())
+        let (k, offset) = (rec.side_factor(i, opts.values)? * unit.factor(q, bases), unit.offset(bases));
+        Ok(rec.stored(i).into_iter().map(|v| v * k + offset).collect())
     };
     let mut limited = Vec::new();
     for i in [Some(i_freq), Some(i_power), i_speed, i_mech].into_iter().flatten() {

@@ -584,7 +584,7 @@ pub fn read_bytes(
     }
     let columns = Columns {
         time_s,
-        frequency_hz: scale(&values[i_freq], factor(1)),
+        frequency_hz: values[i_freq].iter().map(|x| x * factor(1) + unit_of[1].offset(bases)).collect(),
         power_mw: scale(&values[i_power], factor(2)),
         speed_rpm: i_speed.map(|i| scale(&values[i], factor(3))),
         extra,

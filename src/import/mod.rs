@@ -116,6 +116,10 @@ pub struct Units {
 pub enum Unit {
     Hz,
     MilliHz,
+    /// The deviation from the unit file's nominal frequency, Hz or mHz (a recorder that writes
+    /// Δf): [`Unit::offset`] adds the nominal back.
+    DeviationHz,
+    DeviationMilliHz,
     W,
     KW,
     MW,
@@ -162,7 +166,7 @@ impl Quantity {
     /// The units `--units` accepts for the quantity, for messages.
     pub fn accepted(self) -> &'static str {
         match self {
-            Self::Frequency => "Hz, mHz or pu",
+            Self::Frequency => "Hz, mHz, pu, or the deviation from nominal Hz-dev or mHz-dev",
             Self::Power => "W, kW, MW, GW or pu",
             Self::Speed => "rpm or pu",
             Self::Voltage => "V or kV",
@@ -180,11 +184,16 @@ impl Unit {
         if raw == "MHz" {
             return None;
         }
+        if raw == "MHz-dev" {
+            return None;
+        }
         let s = raw.to_ascii_lowercase();
         let u = match s.as_str() {
             "pu" | "p.u." | "p.u" => Self::Pu,
             "hz" => Self::Hz,
             "mhz" => Self::MilliHz,
+            "hz-dev" => Self::DeviationHz,
+            "mhz-dev" => Self::DeviationMilliHz,
             "w" => Self::W,
             "kw" => Self::KW,
             "mw" => Self::MW,
@@ -201,7 +210,9 @@ impl Unit {
             _ => return None,
         };
         let ok = match q {
-            Quantity::Frequency => matches!(u, Self::Hz | Self::MilliHz | Self::Pu),
+            Quantity::Frequency => {
+                matches!(u, Self::Hz | Self::MilliHz | Self::DeviationHz | Self::DeviationMilliHz | Self::Pu)
+            }
             Quantity::Power => matches!(u, Self::W | Self::KW | Self::MW | Self::GW | Self::Pu),
             Quantity::Speed => matches!(u, Self::Rpm | Self::Pu),
             Quantity::Voltage => matches!(u, Self::V | Self::KV),
@@ -216,6 +227,8 @@ impl Unit {
         match self {
             Self::Hz => "Hz",
             Self::MilliHz => "mHz",
+            Self::DeviationHz => "Hz-dev",
+            Self::DeviationMilliHz => "mHz-dev",
             Self::W => "W",
             Self::KW => "kW",
             Self::MW => "MW",
@@ -236,8 +249,8 @@ impl Unit {
     /// Factor to the trace's unit (s, Hz, MW, rpm; kV and kA for waveforms, so that kV·kA is MW).
     pub fn factor(self, q: Quantity, bases: &Bases) -> f64 {
         match self {
-            Self::Hz | Self::MW | Self::Rpm | Self::KV | Self::KA | Self::S => 1.0,
-            Self::MilliHz | Self::KW | Self::V | Self::A | Self::Ms => 1e-3,
+            Self::Hz | Self::DeviationHz | Self::MW | Self::Rpm | Self::KV | Self::KA | Self::S => 1.0,
+            Self::MilliHz | Self::DeviationMilliHz | Self::KW | Self::V | Self::A | Self::Ms => 1e-3,
             Self::W | Self::Us => 1e-6,
             Self::Min => 60.0,
             Self::GW => 1e3,
@@ -248,6 +261,14 @@ impl Unit {
                 // `parse` gives no per-unit voltage, current or time: the unit file has no base for them.
                 Quantity::Voltage | Quantity::Current | Quantity::Time => f64::NAN,
             },
+        }
+    }
+
+    /// What is added after [`Unit::factor`]: the nominal frequency for a deviation, else 0.
+    pub fn offset(self, bases: &Bases) -> f64 {
+        match self {
+            Self::DeviationHz | Self::DeviationMilliHz => bases.nominal_frequency_hz,
+            _ => 0.0,
         }
     }
 }

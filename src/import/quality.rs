@@ -197,11 +197,19 @@ fn plausibility(c: &Columns, bases: &Bases) -> Result<(f64, f64)> {
     let fm = median(&c.frequency_hz);
     if (fm - f0).abs() > FREQUENCY_FATAL_REL * f0 {
         let row = c.frequency_hz.iter().position(|f| (f - f0).abs() > FREQUENCY_FATAL_REL * f0).unwrap_or(0);
+        // A median near 0 is a deviation from nominal (Δf in Hz, or in mHz within ±5 Hz).
+        let hint = if fm.abs() < FREQUENCY_FATAL_REL * f0 {
+            "; a median near 0 is a deviation from nominal: --units frequency=Hz-dev (or mHz-dev) adds the nominal"
+        } else if (fm * 1e-3 - f0).abs() <= FREQUENCY_FATAL_REL * f0 {
+            "; the median reads as mHz: --units frequency=mHz"
+        } else {
+            ""
+        };
         return Err(loc.error(
             row,
             format!(
                 "frequency (`{fname}`) is {} Hz, median {} Hz, far from the unit's nominal {} Hz: the wrong \
-                 channel, unit (--units frequency=pu|Hz|mHz) or unit file?",
+                 channel, unit (--units frequency=Hz|mHz|pu|Hz-dev|mHz-dev) or unit file?{hint}",
                 num(c.frequency_hz[row]),
                 num(fm),
                 num(f0)

@@ -616,6 +616,48 @@ fn csv_options_semicolon_decimal_comma_per_unit_and_mapping() {
     assert!(checks.iter().any(|c| c["detail"].as_str().unwrap().contains("`Kommentar` is not numeric")));
 }
 
+/// A recorder that writes the frequency as its deviation from nominal (Δf in mHz): refused
+/// without `--units` with a hint that helps (it suggested mHz of the absolute frequency), and
+/// with `--units frequency=mHz-dev` scored as the plain CSV in Hz.
+#[test]
+fn a_frequency_deviation_in_mhz_scores_like_the_frequency() {
+    let dir = tempdir();
+    let unit = vs_unit(dir.path());
+    let s = synthetic(50.0, false, 1);
+    let plain = dir.path().join("plain.csv");
+    write_csv(&plain, &s);
+    let mut text = String::from("time_s,df_mhz,power_mw\n");
+    for i in 0..s.t.len() {
+        let _ = writeln!(text, "{},{},{}", s.t[i], (s.f[i] - F0) * 1e3, s.p[i]);
+    }
+    let dev = dir.path().join("dev.csv");
+    std::fs::write(&dev, text).unwrap();
+    let u = unit.to_str().unwrap();
+    let (code, _, err, _) =
+        score(&["--trace", dev.to_str().unwrap(), "--unit", u, "--columns", "frequency=df_mhz"], &dir.path().join("x"));
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("a median near 0 is a deviation from nominal: --units frequency=Hz-dev (or mHz-dev)"),
+        "{err}"
+    );
+    let (_, _, _, a) =
+        score(&["--trace", plain.to_str().unwrap(), "--unit", u, "--columns", "speed=none"], &dir.path().join("a"));
+    let args = [
+        "--trace",
+        dev.to_str().unwrap(),
+        "--unit",
+        u,
+        "--columns",
+        "frequency=df_mhz",
+        "--units",
+        "frequency=mHz-dev",
+    ];
+    let (code, out, err, b) = score(&args, &dir.path().join("b"));
+    assert!(code < 2, "{out}{err}");
+    // (f − 50)·1000 written in shortest digits, then ·0.001 + 50: a few ulps of the frequency.
+    same_windows(&a.unwrap(), &b.unwrap(), &["rocof_hz_per_s", "tau_eff_s", "mean_dp_mw"]);
+}
+
 /// The synthetic 50/s truth as a data portal or a PMU historian writes it: ISO 8601 time stamps
 /// with a UTC offset (passing midnight and a year's end), a units row under the header, the
 /// frequency in mHz and the power in kW. It scores as the plain CSV in seconds, Hz and MW; on
