@@ -155,13 +155,17 @@ fn axpy(out: &mut [f64], x: &[f64], a: f64, k: &[f64]) {
 /// Bound of the Adams step's estimated local error, relative to max(1, |x|) of each state (the
 /// states are per-unit quantities, heads, angles and energies of order one): a step whose
 /// estimate is larger is taken by RK4. 1e-10 is below RK4's own local error on the fastest
-/// modes of the bundled units at 1 ms (a 20-ms converter lag after a kink: (h/τ)⁵/120 ≈ 3e-9 of
-/// its transient), so the accepted steps add less error than RK4 makes
-/// (`tests/it/invariants.rs`: every bundled technology within 2e-9 of its rating of RK4 at
-/// every sample, every score within 4e-8, where RK4's own difference between 1 ms and 0.5 ms is
-/// up to 1e-3). The first bound, 1e-12, sat at the rounding of the derivatives and sent a
-/// third of the steps of a ramp (the converter lag ringing down after each kink) and the
-/// fixed-speed machine's whole swing back to RK4.
+/// transient of the bundled units at 1 ms (a 20-ms converter lag after a kink: (h/τ)⁵/120 ≈
+/// 3e-9 of its transient), not on smooth motion: on a 1.6 Hz swing the accepted steps' error
+/// is 40 times RK4's (6.4e-10 against 1.5e-11 of a response of order one over 2 s at 1 ms). Both
+/// are far below what the step itself costs on the bundled events, whose kinks set RK4's error
+/// (its own difference between 1 ms and 0.5 ms is up to 1e-3 of a score): against RK4 at every
+/// step every bundled technology stays within 1.7e-9 of its rating at every sample and every
+/// score within 3.5e-8 (measured; `tests/it/invariants.rs` asserts 1e-6). The first bound,
+/// 1e-12, sat at the rounding of the derivatives and sent a third of the steps of a ramp (the
+/// converter lag ringing down after each kink) and the fixed-speed machine's whole swing back to
+/// RK4. At 2 ms the swing's Adams steps are refused about as often as taken, and the default
+/// then costs a tenth more evaluations than RK4 would.
 pub const AB_TOLERANCE: f64 = 1e-10;
 
 /// How a run's steps are taken.
@@ -572,8 +576,8 @@ mod tests {
 
     /// Adams steps are fourth order too: halving the step from 1 ms divides the error on a smooth
     /// motion by 16 (the steps taken by RK4 near the start are as well). At 4 ms against 2 ms
-    /// the ratio is 2.3: there the accepted steps' estimates sit near the bound, and the bound,
-    /// not the step, sets their error (4e-9 of a response of order one).
+    /// the ratio is 2.3: at 4 ms no Adams step is accepted (the result is RK4's to the bit), at
+    /// 2 ms some are, and their error is larger than RK4's there.
     #[test]
     fn the_default_is_fourth_order() {
         let run = |h: f64| {

@@ -41,6 +41,11 @@ pub struct FitReport {
     pub rms_after_pu: f64,
     /// Replays the fit took (the optimiser's and the Jacobian's).
     pub evaluations: usize,
+    /// Of those, the trial values the model refused (a time constant under two replay steps, a
+    /// parameter out of its range), and the first reason: the fit could not try them.
+    pub refused: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_refusal: Option<String>,
     pub iterations: u64,
     /// The calibrated unit file's text (written beside the report).
     #[serde(skip)]
@@ -118,6 +123,8 @@ struct Residuals<'a> {
     measured: &'a [f64],
     rated_mw: f64,
     evaluations: std::cell::Cell<usize>,
+    refused: std::cell::Cell<usize>,
+    first_refusal: std::cell::RefCell<Option<String>>,
 }
 
 impl Residuals<'_> {
@@ -129,7 +136,14 @@ impl Residuals<'_> {
         self.evaluations.set(self.evaluations.get() + 1);
         let overrides: Vec<(&[Segment], f64)> =
             self.coords.iter().zip(v).map(|(c, &v)| (c.path.as_slice(), v)).collect();
-        let s = self.replay.run(&overrides).ok()?;
+        let s = match self.replay.run(&overrides) {
+            Ok(s) => s,
+            Err(reason) => {
+                self.refused.set(self.refused.get() + 1);
+                self.first_refusal.borrow_mut().get_or_insert(reason);
+                return None;
+            }
+        };
         let r: Vec<f64> = self.idx.iter().map(|&i| (s.power_mw[i] - self.measured[i]) / self.rated_mw).collect();
         r.iter().all(|x| x.is_finite()).then_some((r, s))
     }
@@ -168,8 +182,16 @@ pub fn fit(
             idx.len()
         )));
     }
-    let problem =
-        Residuals { replay, coords: &coords, idx: &idx, measured: measured_mw, rated_mw, evaluations: 0.into() };
+    let problem = Residuals {
+        replay,
+        coords: &coords,
+        idx: &idx,
+        measured: measured_mw,
+        rated_mw,
+        evaluations: 0.into(),
+        refused: 0.into(),
+        first_refusal: None.into(),
+    };
     let fail = |m: String| Error::Scoring { context: format!("--fit {}", keys.join(",")), message: m };
     let x0: Vec<f64> = coords.iter().zip(&start).map(|(c, &v)| c.coordinate(v)).collect();
     let (r0, _) =
@@ -235,6 +257,8 @@ pub fn fit(
             rms_before_pu: rms(&r0),
             rms_after_pu: rms(&r),
             evaluations: problem.evaluations.get(),
+            refused: problem.refused.get(),
+            first_refusal: problem.first_refusal.take(),
             iterations,
             calibrated_toml,
         },
@@ -320,6 +344,36 @@ fn calibrated(unit_path: &Path, keys: &[FittedKey]) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A trial value the model refuses at the replay's step (τ_d = 4 ms at 5 ms: under two
+    /// steps) is counted with its reason; one it takes is not.
+    #[test]
+    fn trial_values_the_model_refuses_are_counted_with_the_first_reason() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("test-profiles");
+        let unit_path = root.join("units/frades2-dfim-kd8.toml");
+        let unit_doc = crate::sweep::paths::read_value(&unit_path, "unit").unwrap();
+        let mut profile = crate::config::ProfileFile::load(&root.join("profiles/rocof-2hz-1s.toml")).unwrap();
+        profile.duration_s = 3.0;
+        let replay = Replay { unit_doc, profile, step_s: 5e-3, time_s: vec![0.5, 1.5, 2.5], offset_s: 0.0 };
+        let cs = coords(&replay.unit_doc, &["controller.tau_d_s".to_owned()], &unit_path).unwrap();
+        let coords: Vec<Coord> = cs.into_iter().map(|(c, _)| c).collect();
+        let problem = Residuals {
+            replay: &replay,
+            coords: &coords,
+            idx: &[0, 1, 2],
+            measured: &[280.0; 3],
+            rated_mw: 400.0,
+            evaluations: 0.into(),
+            refused: 0.into(),
+            first_refusal: None.into(),
+        };
+        assert!(problem.at_values(&[0.1]).is_some());
+        assert!(problem.at_values(&[0.004]).is_none());
+        assert!(problem.at_values(&[0.003]).is_none());
+        assert_eq!((problem.evaluations.get(), problem.refused.get()), (3, 2));
+        let why = problem.first_refusal.take().unwrap();
+        assert!(why.contains("0.004 s is shorter than two integration steps"), "{why}");
+    }
 
     #[test]
     fn a_bound_names_its_key_and_wildcards_match_one_level() {

@@ -30,8 +30,6 @@ use windows::{CompareWindow, Errors, EventSpan, TauFit};
 pub const VALIDATION_FILE: &str = "validation.json";
 /// Longest span before an event's onset whose mean power is the pre-event operating point, s.
 pub const PRE_EVENT_S: f64 = 5.0;
-/// Default integration step of the replay, s.
-pub const DEFAULT_STEP_S: f64 = 5e-3;
 
 /// What `validate` needs, neutral of the command line.
 #[derive(Debug, Clone)]
@@ -137,6 +135,9 @@ pub struct Replay {
     pub profile: ProfileFile,
     pub step_s: f64,
     pub time_s: Vec<f64>,
+    /// The recording's time at the profile's 0 s: its first sample's on a wall clock (a Unix or
+    /// GPS time, beyond what a profile's clock holds), else 0.
+    pub offset_s: f64,
 }
 
 impl Replay {
@@ -165,7 +166,9 @@ impl Replay {
             return Err(said(p));
         }
         let trace = simulate_model(model.as_mut(), &self.profile, self.step_s).map_err(|f| f.to_string())?;
-        let at = |y: &[f64]| self.time_s.iter().map(|&t| interpolate(trace.time_s(), y, t)).collect::<Vec<_>>();
+        let at = |y: &[f64]| {
+            self.time_s.iter().map(|&t| interpolate(trace.time_s(), y, t - self.offset_s)).collect::<Vec<_>>()
+        };
         Ok(Sampled { power_mw: at(trace.power_mw()), speed_rpm: trace.speed_rpm().map(at) })
     }
 }
@@ -213,11 +216,19 @@ pub fn centred_average(t: &[f64], y: &[f64], width_s: f64) -> Vec<f64> {
 
 /// The recorded frequency as an in-memory recorded profile: `deviation_hz` from the samples
 /// (their noise taken off by [`centred_average`] over [`SMOOTHING_S`]), linear between them, on
-/// the unit's nominal frequency.
-pub fn recorded_profile(id: &str, trace: &Trace, nominal_frequency_hz: f64, source: &Path) -> Result<ProfileFile> {
+/// the unit's nominal frequency. A recording on a wall clock (its first sample beyond a day, the
+/// longest a profile's clock runs: a Unix or GPS time) is replayed from its first sample; the
+/// offset is returned with the profile (0 otherwise, the recording's own clock).
+pub fn recorded_profile(
+    id: &str,
+    trace: &Trace,
+    nominal_frequency_hz: f64,
+    source: &Path,
+) -> Result<(ProfileFile, f64)> {
     let t = trace.time_s();
     let f = centred_average(t, trace.frequency_hz(), SMOOTHING_S);
-    let deviation_hz: Vec<[f64; 2]> = t.iter().zip(&f).map(|(&t, &f)| [t, f - nominal_frequency_hz]).collect();
+    let offset = if t[0].abs() > crate::config::bounds::DURATION.max { t[0] } else { 0.0 };
+    let deviation_hz: Vec<[f64; 2]> = t.iter().zip(&f).map(|(&t, &f)| [t - offset, f - nominal_frequency_hz]).collect();
     let profile = ProfileFile {
         id: id.to_owned(),
         title: format!("the frequency recorded in {}", source.display()),
@@ -244,7 +255,7 @@ pub fn recorded_profile(id: &str, trace: &Trace, nominal_frequency_hz: f64, sour
     if !problems.is_empty() {
         return Err(Error::Invalid { path: source.to_owned(), kind: "recording", problems });
     }
-    Ok(profile)
+    Ok((profile, offset))
 }
 
 fn mean_over(t: &[f64], y: &[f64], from: f64, to: f64) -> Option<f64> {
@@ -264,17 +275,18 @@ fn mean_over(t: &[f64], y: &[f64], from: f64, to: f64) -> Option<f64> {
 pub const REPLAY_STEPS_S: [f64; 6] = [5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4];
 
 /// The longest of [`REPLAY_STEPS_S`] at which the unit document builds on the profile without a
-/// problem of the step: a key refused there and not at the shortest step (a mode too fast for
-/// the step, a time constant shorter than two steps). The shortest when none is free of them:
-/// the replay then names `--step`. A problem of the unit itself is left to the replay to name.
+/// problem (a mode too fast for the step, a time constant shorter than two steps). The shortest
+/// when the unit is refused even there: the replay then names the problem (`--step`, or the
+/// unit's key when the unit itself is wrong). The step is the unit's as given: with `--fit`, a
+/// trial value that needs a shorter one is refused, and the fit's report counts those.
 fn replay_step(doc: &toml::Value, profile: &ProfileFile) -> f64 {
     let shortest = REPLAY_STEPS_S[REPLAY_STEPS_S.len() - 1];
     let Ok(unit) = doc.clone().try_into::<UnitFile>() else { return REPLAY_STEPS_S[0] };
-    let refused = |h: f64| -> Vec<String> {
-        build_case(&unit, profile, h).err().unwrap_or_default().into_iter().map(|p| p.key).collect()
-    };
-    let always = refused(shortest);
-    REPLAY_STEPS_S.into_iter().find(|&h| refused(h).iter().all(|k| always.contains(k))).unwrap_or(shortest)
+    let builds = |h: f64| build_case(&unit, profile, h).is_ok();
+    if !builds(shortest) {
+        return shortest;
+    }
+    REPLAY_STEPS_S.into_iter().find(|&h| builds(h)).unwrap_or(shortest)
 }
 
 /// Loads, replays, compares and (with `fit`) calibrates.
@@ -333,9 +345,9 @@ pub fn validate(req: &ValidateRequest) -> Result<Validation> {
             s0 = Some(v);
         }
     }
-    let profile = recorded_profile(&format!("recording-{}", unit.id), &trace, f0, rec)?;
+    let (profile, offset_s) = recorded_profile(&format!("recording-{}", unit.id), &trace, f0, rec)?;
     let step_s = req.step_s.unwrap_or_else(|| replay_step(&doc, &profile));
-    let replay = Replay { unit_doc: doc, profile, step_s, time_s: t.clone() };
+    let replay = Replay { unit_doc: doc, profile, step_s, time_s: t.clone(), offset_s };
     let sim = replay.run(&[]).map_err(|m| replay_error(&req.unit_path, rec, &m))?;
     let fitted = if req.fit.is_empty() {
         None

@@ -89,6 +89,14 @@ pub fn summary(v: &Validation, written: Option<&Path>) -> String {
             fmt3(fit.rms_after_pu),
             fit.evaluations
         );
+        if let Some(reason) = &fit.first_refusal {
+            let _ = writeln!(
+                s,
+                "  fit: the model refused {} of the {} trial values (first: {reason}); a shorter --step or narrower \
+                 trial values let the fit try them",
+                fit.refused, fit.evaluations
+            );
+        }
     }
     for f in &v.failures {
         let _ = writeln!(s, "  FAIL {f}");

@@ -110,7 +110,9 @@ pub fn compare_windows(t0: f64, t1: f64, events: &[EventSpan], th: &ThresholdTab
             excluded.push([k, k + th.exclusion_after_start_s]);
         }
         out.push(CompareWindow { event: n, part: Part::During, start_s: e.onset_s, end_s: e.end_s, excluded });
-        let next = events.get(i + 1).map_or(t1 + 1e-9, |x| x.onset_s);
+        // Past the last sample, also on a wall clock (at 1.8e9 s, 1e-9 s is below the rounding).
+        let past_end = t1 + (t1.abs() * f64::EPSILON).max(1e-9);
+        let next = events.get(i + 1).map_or(past_end, |x| x.onset_s);
         if next > e.end_s {
             out.push(CompareWindow {
                 event: n,

@@ -117,21 +117,67 @@ fn without_a_step_the_replay_takes_the_longest_the_unit_allows() {
     let c = case(&unit_text("gfl-bess-si", &[]), 50.0, false);
     let v = validate::validate(&request(&bundled("units/gfl-bess-si.toml"), &c.rec, &[], None)).unwrap();
     assert_eq!(v.step_s, 2e-3);
+    assert!(v.pass, "{:?}", v.failures);
     let quick = unit_text("gfl-bess-si", &[("tau_c_s = 0.02", "tau_c_s = 0.005")]);
     let c = case(&quick, 50.0, false);
     let u = c.files.write("quick.toml", &quick);
     let v = validate::validate(&request(&u, &c.rec, &[], None)).unwrap();
     assert_eq!(v.step_s, 2e-3);
+    assert!(v.pass, "{:?}", v.failures);
     let quicker = unit_text("gfl-bess-si", &[("tau_c_s = 0.02", "tau_c_s = 0.003")]);
     let c = case(&quicker, 50.0, false);
     let u = c.files.write("quicker.toml", &quicker);
     let v = validate::validate(&request(&u, &c.rec, &[], None)).unwrap();
     assert_eq!(v.step_s, 1e-3);
+    assert!(v.pass, "{:?}", v.failures);
     let c = case(&kd8(&[]), 50.0, false);
     let u = c.files.write("kd8.toml", &kd8(&[]));
     let v = validate::validate(&request(&u, &c.rec, &[], None)).unwrap();
     assert_eq!(v.step_s, 5e-3);
     assert!(v.pass, "{:?}", v.failures);
+    // A lag no listed step resolves (0.1 ms, under two of the shortest): the replay at the
+    // shortest step names the key and that step.
+    let lag = unit_text("gfl-bess-si", &[("tau_c_s = 0.02", "tau_c_s = 0.0001")]);
+    let c = case(&unit_text("gfl-bess-si", &[]), 50.0, false);
+    let u = c.files.write("lag.toml", &lag);
+    let err = validate::validate(&request(&u, &c.rec, &[], None)).map(|v| v.pass).unwrap_err().to_string();
+    assert!(err.contains("tau_c_s") && err.contains("2 × 0.0001 s"), "{err}");
+}
+
+/// A recording on a Unix clock (a PMU historian's export) validates as the same recording on
+/// its own clock: the replay runs from its first sample, and every error and τ_eff agrees (to
+/// the clock's resolution: its seconds carry 2.4e-7 s of rounding at 1.8e9). Before, its
+/// samples were "after the end of the run" of the profile, whose clock holds a day.
+#[test]
+fn a_recording_on_a_unix_clock_validates_as_on_its_own() {
+    let c = case(&kd8(&[]), 50.0, false);
+    let text = std::fs::read_to_string(&c.rec).unwrap();
+    let mut unix = String::new();
+    for (i, line) in text.lines().enumerate() {
+        if i == 0 {
+            unix.push_str(line);
+        } else {
+            let (t, rest) = line.split_once(',').unwrap();
+            let _ = write!(unix, "{},{rest}", 1_767_225_600.0 + t.parse::<f64>().unwrap());
+        }
+        unix.push('\n');
+    }
+    let rec = c.files.write("unix.csv", &unix);
+    let u = c.files.write("kd8.toml", &kd8(&[]));
+    let own = validate::validate(&request(&u, &c.rec, &[], None)).unwrap();
+    let wall = validate::validate(&request(&u, &rec, &[], None)).unwrap();
+    assert_eq!((own.pass, own.windows.len(), own.inertia.len()), (wall.pass, wall.windows.len(), wall.inertia.len()));
+    for (a, b) in own.windows.iter().zip(&wall.windows) {
+        for (x, y) in [(a.power.me, b.power.me), (a.power.mae, b.power.mae), (a.power.mxe, b.power.mxe)] {
+            let (x, y) = (x.unwrap(), y.unwrap());
+            assert!((x - y).abs() <= 1e-5 * x.abs().max(1e-3), "{x} vs {y}");
+        }
+    }
+    for (a, b) in own.inertia.iter().zip(&wall.inertia) {
+        assert!((b.start_s - a.start_s - 1_767_225_600.0).abs() < 1e-3);
+        let (x, y) = (a.model.as_ref().unwrap().tau_s, b.model.as_ref().unwrap().tau_s);
+        assert!((x - y).abs() <= 1e-6 * x, "{x} vs {y}");
+    }
 }
 
 /// A recording that counts consumption as positive validates with `power_sign` consumption
