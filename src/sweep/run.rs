@@ -95,7 +95,10 @@ fn eval_point(
     let trace = simulate_model(model.as_mut(), &profile, step_s).map_err(|f| format!("simulation: {f}"))?;
     let decl = declaration(&unit, None);
     let id = format!("{}/{}", unit.id, profile.id);
-    score_profile(&id, &trace, &decl, &profile, &Thresholds::default()).map_err(|e| format!("scoring: {e}"))
+    let score =
+        score_profile(&id, &trace, &decl, &profile, &Thresholds::default()).map_err(|e| format!("scoring: {e}"));
+    crate::runner::recycle(trace);
+    score
 }
 
 /// A recorded profile's samples written into its TOML as `deviation_hz` (with the windows still
