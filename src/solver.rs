@@ -219,17 +219,30 @@ impl History {
     }
 }
 
+/// Most steps taken by RK4 without trying Adams after a refused try (see [`Adams::try_step`]).
+const MAX_BACKOFF: u32 = 8;
+
 /// The Adams step's history and scratch.
 struct Adams {
     history: History,
     predicted: Vec<f64>,
     k: Vec<f64>,
     row: Vec<f64>,
+    /// Steps still to take by RK4 before the next try, and how many the last refusal set.
+    skip: u32,
+    backoff: u32,
 }
 
 impl Adams {
     fn new(dim: usize, row_len: usize) -> Self {
-        Self { history: History::new(dim), predicted: vec![0.0; dim], k: vec![0.0; dim], row: vec![0.0; row_len] }
+        Self {
+            history: History::new(dim),
+            predicted: vec![0.0; dim],
+            k: vec![0.0; dim],
+            row: vec![0.0; row_len],
+            skip: 0,
+            backoff: 0,
+        }
     }
 
     /// Predicts the step of length `h` from `x` to `t_next`, evaluates the model there (with
@@ -248,6 +261,14 @@ impl Adams {
     ) -> bool {
         let hist = &self.history;
         if hist.valid < 4 || (h - hist.h).abs() > 1e-9 * hist.h {
+            (self.skip, self.backoff) = (0, 0);
+            return false;
+        }
+        // After a refused try the next ones would likely be refused too (a transient rings on
+        // for tens of steps), each an evaluation wasted beside RK4's four: skip 1, 2, 4, then 8
+        // tries while they keep being refused.
+        if self.skip > 0 {
+            self.skip -= 1;
             return false;
         }
         let (f0, f1, f2, f3) = (hist.at(0), hist.at(1), hist.at(2), hist.at(3));
@@ -276,6 +297,10 @@ impl Adams {
         if accepted {
             x.copy_from_slice(&self.predicted);
             std::mem::swap(k1, &mut self.k);
+            self.backoff = 0;
+        } else {
+            self.backoff = (2 * self.backoff).clamp(1, MAX_BACKOFF);
+            self.skip = self.backoff;
         }
         accepted
     }
@@ -592,6 +617,33 @@ mod tests {
         assert!(e1 > 0.0 && e2 > 0.0);
         let ratio = e1 / e2;
         assert!(ratio > 8.0, "error ratio {ratio} ({e1:e}, {e2:e})");
+    }
+
+    /// A swing the Adams steps cannot take at this step (ω = 10 rad/s at 4 ms, driven by a ramp)
+    /// costs no more than RK4: after a refused try the next ones are skipped, 1, 2, 4 and then 8
+    /// at a time. Trying every step cost 2 429 evaluations against RK4's 2 000.
+    #[test]
+    fn refused_tries_are_not_repeated_at_every_step() {
+        struct Swing(std::cell::Cell<usize>);
+        impl Dynamics for Swing {
+            fn dim(&self) -> usize {
+                2
+            }
+            fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+                self.0.set(self.0.get() + 1);
+                dx[0] = x[1];
+                dx[1] = -100.0 * x[0] - 4.0 * x[1] + 50.0 * t;
+            }
+        }
+        let evaluations = |method| {
+            let mut sys = Swing(0.into());
+            let g = StepGrid::new(0.0, 2.0, 4e-3, &[]);
+            integrate_with(&mut sys, &mut [0.0, 0.0], &g, &mut [], method, |_, _, _, _| {}).unwrap();
+            sys.0.get()
+        };
+        let (rk4, default) = (evaluations(Method::Rk4), evaluations(Method::Adaptive));
+        assert_eq!(rk4, 2000);
+        assert!(default <= rk4 + rk4 / 50, "{default} evaluations against RK4's {rk4}");
     }
 
     #[test]
