@@ -164,8 +164,8 @@ fn axpy(out: &mut [f64], x: &[f64], a: f64, k: &[f64]) {
 /// score within 3.5e-8 (measured; `tests/it/invariants.rs` asserts 1e-6). The first bound,
 /// 1e-12, sat at the rounding of the derivatives and sent a third of the steps of a ramp (the
 /// converter lag ringing down after each kink) and the fixed-speed machine's whole swing back to
-/// RK4. At 2 ms the swing's Adams steps are refused about as often as taken, and the default
-/// then costs a tenth more evaluations than RK4 would.
+/// RK4. Where the Adams steps keep being refused (a swing too fast for them at the step), the
+/// tries back off ([`MAX_BACKOFF`]) and the default costs at most a few percent more than RK4.
 pub const AB_TOLERANCE: f64 = 1e-10;
 
 /// How a run's steps are taken.
