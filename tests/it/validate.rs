@@ -110,31 +110,17 @@ fn a_replay_step_too_long_for_the_unit_names_the_flag() {
 /// Without `--step` the replay takes the longest step the unit allows: the grid-following
 /// battery, refused at 5 ms above, validates at 2 ms (its 10 Hz PLL needs ω_n·h ≤ 0.2, at most
 /// 3.2 ms), one whose power lag is 5 ms at 2 ms too (two steps of 2.5 ms at most), one whose
-/// lag is 3 ms at 1 ms, and
-/// the DFIM keeps 5 ms. The step taken is in the report.
+/// lag is 3 ms at 1 ms, and the DFIM keeps 5 ms. The step taken is in the report.
 #[test]
 fn without_a_step_the_replay_takes_the_longest_the_unit_allows() {
-    let c = case(&unit_text("gfl-bess-si", &[]), 50.0, false);
-    let v = validate::validate(&request(&bundled("units/gfl-bess-si.toml"), &c.rec, &[], None)).unwrap();
-    assert_eq!(v.step_s, 2e-3);
-    assert!(v.pass, "{:?}", v.failures);
-    let quick = unit_text("gfl-bess-si", &[("tau_c_s = 0.02", "tau_c_s = 0.005")]);
-    let c = case(&quick, 50.0, false);
-    let u = c.files.write("quick.toml", &quick);
-    let v = validate::validate(&request(&u, &c.rec, &[], None)).unwrap();
-    assert_eq!(v.step_s, 2e-3);
-    assert!(v.pass, "{:?}", v.failures);
-    let quicker = unit_text("gfl-bess-si", &[("tau_c_s = 0.02", "tau_c_s = 0.003")]);
-    let c = case(&quicker, 50.0, false);
-    let u = c.files.write("quicker.toml", &quicker);
-    let v = validate::validate(&request(&u, &c.rec, &[], None)).unwrap();
-    assert_eq!(v.step_s, 1e-3);
-    assert!(v.pass, "{:?}", v.failures);
-    let c = case(&kd8(&[]), 50.0, false);
-    let u = c.files.write("kd8.toml", &kd8(&[]));
-    let v = validate::validate(&request(&u, &c.rec, &[], None)).unwrap();
-    assert_eq!(v.step_s, 5e-3);
-    assert!(v.pass, "{:?}", v.failures);
+    let gfl = |tau_c: &str| unit_text("gfl-bess-si", &[("tau_c_s = 0.02", &format!("tau_c_s = {tau_c}"))]);
+    for (truth, step) in [(gfl("0.02"), 2e-3), (gfl("0.005"), 2e-3), (gfl("0.003"), 1e-3), (kd8(&[]), 5e-3)] {
+        let c = case(&truth, 50.0, false);
+        let u = c.files.write("unit-under-test.toml", &truth);
+        let v = validate::validate(&request(&u, &c.rec, &[], None)).unwrap();
+        assert_eq!(v.step_s, step, "{truth}");
+        assert!(v.pass, "{:?}", v.failures);
+    }
     // A lag no listed step resolves (0.1 ms, under two of the shortest): the replay at the
     // shortest step names the key and that step.
     let lag = unit_text("gfl-bess-si", &[("tau_c_s = 0.02", "tau_c_s = 0.0001")]);
