@@ -59,19 +59,27 @@ impl<'a> Interpolator<'a> {
 
     /// `interpolate(t, y, at)`.
     pub fn at(&mut self, at: f64) -> f64 {
-        let (t, y) = (self.t, self.y);
-        if let Some(v) = clamped(t, y, at) {
-            return v;
-        }
-        // Here t[0] < at < t[n − 1]: the last sample at or before `at` is below n − 1.
-        if t[self.i] > at {
-            self.i = index_at_or_before(t, at);
-        }
-        while t[self.i + 1] <= at {
-            self.i += 1;
-        }
-        between(t, y, self.i, at)
+        interpolate_from(self.t, self.y, at, &mut self.i)
     }
+}
+
+/// [`interpolate`] with the bracketing sample searched from `*cursor` (the last query's, kept
+/// there for the next): walking on for a query later in time, a binary search for an earlier
+/// one. The same number as `interpolate` wherever the cursor starts.
+pub fn interpolate_from(t: &[f64], y: &[f64], at: f64, cursor: &mut usize) -> f64 {
+    if let Some(v) = clamped(t, y, at) {
+        return v;
+    }
+    // Here t[0] < at < t[n − 1]: the last sample at or before `at` is below n − 1.
+    let mut i = (*cursor).min(t.len() - 2);
+    if t[i] > at {
+        i = index_at_or_before(t, at);
+    }
+    while t[i + 1] <= at {
+        i += 1;
+    }
+    *cursor = i;
+    between(t, y, i, at)
 }
 
 /// ∫ y dt over `[a, b]` by the trapezoidal rule on the sample grid, with the end points

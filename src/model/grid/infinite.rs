@@ -5,9 +5,11 @@
 //!
 //! The integrator asks for times that move forward by a step at most (the RK stages of one step,
 //! then the next step), so the segment is found by a cursor that starts where the last lookup
-//! ended and walks to the segment holding `t`: O(1) per evaluation however many points the
-//! profile has, and the same segment (hence the same bits) as a binary search.
+//! ended and walks on to the segment holding `t` (`numeric::interpolate_from`, a binary search
+//! when `t` goes back): O(1) per evaluation however many points the profile has, and the same
+//! segment (hence the same bits) as a binary search.
 
+use inertia_metrics::numeric::interpolate_from;
 use std::cell::Cell;
 
 #[derive(Debug, Clone)]
@@ -46,29 +48,10 @@ impl FrequencyProfile {
     /// Grid frequency deviation at `t`, Hz: linear between the points, held before the first
     /// and after the last (as `inertia_metrics::numeric::interpolate`, bit for bit).
     pub fn deviation_hz(&self, t: f64) -> f64 {
-        let (ts, ys) = (&self.times_s, &self.deviation_hz);
-        let n = ts.len();
-        if n == 0 {
-            return f64::NAN;
-        }
-        if t <= ts[0] {
-            return ys[0];
-        }
-        if t >= ts[n - 1] {
-            return ys[n - 1];
-        }
-        // Here ts[0] < t < ts[n − 1]: the segment i with ts[i] <= t < ts[i + 1] exists.
-        let mut i = self.cursor.get().min(n - 2);
-        while t < ts[i] {
-            i -= 1;
-        }
-        while t >= ts[i + 1] {
-            i += 1;
-        }
+        let mut i = self.cursor.get();
+        let d = interpolate_from(&self.times_s, &self.deviation_hz, t, &mut i);
         self.cursor.set(i);
-        let (t0, t1) = (ts[i], ts[i + 1]);
-        let w = (t - t0) / (t1 - t0);
-        ys[i] + w * (ys[i + 1] - ys[i])
+        d
     }
 
     /// Grid speed ν_g at `t`, per unit of nominal frequency.
