@@ -619,27 +619,16 @@ mod tests {
         assert!(ratio > 8.0, "error ratio {ratio} ({e1:e}, {e2:e})");
     }
 
-    /// A swing the Adams steps cannot take at this step (ω = 10 rad/s at 4 ms, driven by a ramp)
-    /// costs no more than RK4: after a refused try the next ones are skipped, 1, 2, 4 and then 8
-    /// at a time. Trying every step cost 2 429 evaluations against RK4's 2 000.
+    /// A swing the Adams steps cannot take at this step (the driven oscillator, ω = 10 rad/s, its
+    /// ramp from 0 s, at 4 ms) costs no more than RK4: after a refused try the next ones are skipped, 1, 2, 4 and
+    /// then 8 at a time. Trying every step cost 2 429 evaluations against RK4's 2 000.
     #[test]
     fn refused_tries_are_not_repeated_at_every_step() {
-        struct Swing(std::cell::Cell<usize>);
-        impl Dynamics for Swing {
-            fn dim(&self) -> usize {
-                2
-            }
-            fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-                self.0.set(self.0.get() + 1);
-                dx[0] = x[1];
-                dx[1] = -100.0 * x[0] - 4.0 * x[1] + 50.0 * t;
-            }
-        }
         let evaluations = |method| {
-            let mut sys = Swing(0.into());
+            let mut sys = Driven::new(0.0, f64::INFINITY);
             let g = StepGrid::new(0.0, 2.0, 4e-3, &[]);
             integrate_with(&mut sys, &mut [0.0, 0.0], &g, &mut [], method, |_, _, _, _| {}).unwrap();
-            sys.0.get()
+            sys.evaluations.get()
         };
         let (rk4, default) = (evaluations(Method::Rk4), evaluations(Method::Adaptive));
         assert_eq!(rk4, 2000);
