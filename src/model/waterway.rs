@@ -67,7 +67,7 @@ impl Pipe {
             c_e,
             off,
             inv_l_seg: per_segment(nf / c.water_time_s),
-            r_seg: per_segment(c.loss_pu / nf.max(1.0)),
+            r_seg: per_segment(c.loss_pu / nf),
             inv_c_node: if elastic { nf / c_e } else { 0.0 },
         }
     }
@@ -122,12 +122,11 @@ impl Pipe {
 
     /// Steady state carrying flow q from head h_a.
     fn steady(&self, q: f64, h_a: f64, x: &mut [f64]) {
-        let nf = self.n as f64;
         for k in 0..self.n {
             x[self.off + k] = q;
         }
         for j in 1..self.n {
-            x[self.off + self.n + j - 1] = h_a - j as f64 * (self.r / nf) * sq(q);
+            x[self.off + self.n + j - 1] = h_a - j as f64 * self.r_seg * sq(q);
         }
     }
 }
