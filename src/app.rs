@@ -359,7 +359,7 @@ pub fn score_request(a: &ScoreArgs) -> Result<ScoreRequest> {
             values: if a.secondary { ValueSide::Secondary } else { ValueSide::Primary },
             resample: a.resample.as_deref().map(Resample::parse).transpose()?.unwrap_or_default(),
             span: a.span.as_deref().map(crate::import::Span::parse).transpose()?,
-            power_sign: a.power_sign.as_deref().map(crate::import::PowerSign::parse).transpose()?.unwrap_or_default(),
+            power_sign: power_sign(a.power_sign.as_deref())?,
             three_phase: match &a.phasor.three_phase {
                 Some(_) => Some(phasor_options(&a.phasor, None)?),
                 None if a.phasor.rate.is_some() || a.phasor.class != crate::cli::PhasorClass::P => {
@@ -387,6 +387,11 @@ fn phasor_options(p: &crate::cli::PhasorArgs, nominal_hz: Option<f64>) -> Result
     })
 }
 
+/// `--power-sign` of `score` and `validate` (default: generation).
+fn power_sign(flag: Option<&str>) -> Result<crate::import::PowerSign> {
+    Ok(flag.map(crate::import::PowerSign::parse).transpose()?.unwrap_or_default())
+}
+
 /// `validate`'s flags as the request the library takes (also what an embedding host calls).
 pub fn validate_request(a: &crate::cli::ValidateArgs) -> Result<crate::validate::ValidateRequest> {
     use crate::validate;
@@ -399,7 +404,7 @@ pub fn validate_request(a: &crate::cli::ValidateArgs) -> Result<crate::validate:
         import: ImportOptions {
             columns: a.columns.as_deref().map(ColumnMap::parse).transpose()?.unwrap_or_default(),
             units: a.units.as_deref().map(Units::parse).transpose()?.unwrap_or_default(),
-            power_sign: a.power_sign.as_deref().map(crate::import::PowerSign::parse).transpose()?.unwrap_or_default(),
+            power_sign: power_sign(a.power_sign.as_deref())?,
             ..ImportOptions::default()
         },
         thresholds: validate::ThresholdTable::from_arg(&a.thresholds)?,
