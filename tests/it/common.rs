@@ -111,3 +111,18 @@ pub fn first_window(c: &CaseScore) -> &WindowScore {
 pub fn rel(a: f64, b: f64) -> f64 {
     (a / b - 1.0).abs()
 }
+
+/// Simulates a bundled unit on a bundled profile with `simulate` and returns the CSV written.
+pub fn simulated_csv(dir: &Path, unit: &str, profile: &str) -> PathBuf {
+    let csv = dir.join(format!("{unit}-{profile}.csv"));
+    bin()
+        .args(["simulate", "--unit"])
+        .arg(bundled(&format!("units/{unit}.toml")))
+        .arg("--profile")
+        .arg(bundled(&format!("profiles/{profile}.toml")))
+        .arg("--out")
+        .arg(&csv)
+        .assert()
+        .code(0);
+    csv
+}

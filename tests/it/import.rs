@@ -2,7 +2,7 @@
 //! and without recorder noise, at 10, 50 and 1000 samples/s), the simulate → score round trip,
 //! the real COMTRADE recordings of ../shared/reference/comtrade, and bad input.
 
-use crate::common::{bin, bundled};
+use crate::common::{bin, bundled, simulated_csv};
 use crate::synth::Noise;
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -316,16 +316,7 @@ fn simulate_then_score_gives_the_metrics_of_run() {
     let dir = tempdir();
     let unit = bundled("units/frades2-fixed-speed.toml");
     let profile = bundled("profiles/rocof-2hz-1s.toml");
-    let trace = dir.path().join("sim.csv");
-    bin()
-        .args(["simulate", "--unit"])
-        .arg(&unit)
-        .arg("--profile")
-        .arg(&profile)
-        .arg("--out")
-        .arg(&trace)
-        .assert()
-        .code(0);
+    let trace = simulated_csv(dir.path(), "frades2-fixed-speed", "rocof-2hz-1s");
     let run_out = dir.path().join("run");
     // Exit 1: the bundled suite holds the variable-speed units' known failing verdicts (the
     // rising windows' dp_ratio ≈ 0.76, tests/it/cli.rs); the fixed-speed case compared here passes.
@@ -387,16 +378,7 @@ fn a_turbine_answering_backwards_gets_no_advice_to_turn_the_sign() {
     let dir = tempdir();
     let check = |sc: &Value| quality_check(sc, "power direction");
     let turbine = bundled("units/frades2-fixed-speed.toml");
-    let gen = dir.path().join("gen.csv");
-    bin()
-        .args(["simulate", "--unit"])
-        .arg(&turbine)
-        .arg("--profile")
-        .arg(bundled("profiles/rocof-1hz-1s.toml"))
-        .arg("--out")
-        .arg(&gen)
-        .assert()
-        .code(0);
+    let gen = simulated_csv(dir.path(), "frades2-fixed-speed", "rocof-1hz-1s");
     let text = std::fs::read_to_string(&gen).unwrap();
     let mut lines = text.lines();
     let header = lines.next().unwrap();
@@ -434,16 +416,7 @@ fn a_turbine_answering_backwards_gets_no_advice_to_turn_the_sign() {
 fn a_pump_record_counting_consumption_positive_is_named_and_turned() {
     let dir = tempdir();
     let unit = bundled("units/frades2-dfim-pump-kd8.toml");
-    let sim = dir.path().join("sim.csv");
-    bin()
-        .args(["simulate", "--unit"])
-        .arg(&unit)
-        .arg("--profile")
-        .arg(bundled("profiles/rocof-2hz-1s.toml"))
-        .arg("--out")
-        .arg(&sim)
-        .assert()
-        .code(0);
+    let sim = simulated_csv(dir.path(), "frades2-dfim-pump-kd8", "rocof-2hz-1s");
     // The same record with power and mechanical power counted as consumption.
     let text = std::fs::read_to_string(&sim).unwrap();
     let mut lines = text.lines();

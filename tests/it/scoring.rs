@@ -536,21 +536,6 @@ fn a_load_step_recorded_at_its_instant_either_way_scores_alike_at_30_per_s() {
 // Warnings that mean something; a missing measurement is not a pass.
 // ---------------------------------------------------------------------------------------------
 
-/// Simulates a bundled unit on a bundled profile with `simulate` and returns the CSV written.
-fn simulated_csv(dir: &Path, unit: &str, profile: &str) -> std::path::PathBuf {
-    let csv = dir.join(format!("{unit}-{profile}.csv"));
-    bin()
-        .args(["simulate", "--unit"])
-        .arg(bundled(&format!("units/{unit}.toml")))
-        .arg("--profile")
-        .arg(bundled(&format!("profiles/{profile}.toml")))
-        .arg("--out")
-        .arg(&csv)
-        .assert()
-        .code(0);
-    csv
-}
-
 fn check_of<'a>(sc: &'a Value, name: &str) -> &'a Value {
     sc["cases"][0]["data_quality"]["checks"].as_array().unwrap().iter().find(|c| c["check"] == name).unwrap()
 }
