@@ -596,7 +596,7 @@ fn threshold_runs(r500: &[Option<f64>], thr: f64) -> Vec<(usize, usize, f64)> {
 fn stands_out(t: &[f64], f: &[f64], a: usize, b: usize, half: f64, sigma: f64) -> bool {
     let (from, to) = (t[a] - half, t[b] + half);
     let Some(line) = crate::numeric::fit_line(t, f, from, to) else { return true };
-    let samples = t.partition_point(|&x| x <= to) - t.partition_point(|&x| x < from);
+    let samples = crate::numeric::sample_range(t, from, to, true).len();
     significant(line.slope, samples, to.min(t[t.len() - 1]) - from.max(t[0]), sigma)
 }
 
