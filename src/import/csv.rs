@@ -485,6 +485,12 @@ pub fn read(path: &Path, opts: &ImportOptions, bases: &Bases) -> Result<(Columns
     read_bytes(path, &bytes, opts, bases)
 }
 
+/// A column in the trace's unit, `x·k + offset`: the offset is the nominal frequency a deviation
+/// (`Hz-dev`, `mHz-dev`) is measured from, else 0.
+fn affine(v: &[f64], k: f64, offset: f64) -> Vec<f64> {
+    v.iter().map(|x| x * k + offset).collect()
+}
+
 /// As [`read`], on the bytes of a CSV trace already in memory; `path` names them in messages and
 /// in the provenance (a host's in-memory table, scored exactly as the same bytes in a file).
 pub fn read_bytes(
@@ -584,7 +590,7 @@ pub fn read_bytes(
     }
     let columns = Columns {
         time_s,
-        frequency_hz: values[i_freq].iter().map(|x| x * factor(1) + unit_of[1].offset(bases)).collect(),
+        frequency_hz: affine(&values[i_freq], factor(1), unit_of[1].offset(bases)),
         power_mw: scale(&values[i_power], factor(2)),
         speed_rpm: i_speed.map(|i| scale(&values[i], factor(3))),
         extra,
