@@ -4,6 +4,9 @@
 //! polynomial background plus one damped sinusoid, `Σ c_k·u^k + e^{−σt}(a·cos ωt + b·sin ωt)`.
 //! For each (σ, ω) the linear coefficients follow by least squares, so only the mode's two
 //! nonlinear parameters are searched (a grid, then Levenberg–Marquardt on the projected residual).
+//! The background is an orthonormal polynomial basis, so a candidate's fit is one pass over its
+//! two columns and a 2 × 2 solve, for every degree at once; the columns are carried from sample
+//! to sample by one complex (or hyperbolic) multiplication, exact every 16 samples.
 //! The background is a straight line, or up to a quadratic on a ramp (a curving ramp) and up to a
 //! cubic after a load step (the grid's governor response), each further term kept only where it
 //! divides the residual by [`TERM_RATIO`]: the background a signal needs and no more, so neither a
@@ -16,14 +19,15 @@
 //!
 //! A mode is reported only when the signal shows one ([`NoMode`] says why not):
 //! at least [`MIN_CYCLES`] cycles of it in the span; the damped sinusoid must leave at most
-//! 1/[`APERIODIC_RATIO`] of the residual that the best pair of real exponentials leaves (an
-//! overdamped curve is fitted as well by two real poles, an oscillation is not); its reduction of
-//! the background-only residual must be significant (F-test at [`SIGNIFICANCE`]); and its
-//! amplitude must stand above the recorder noise and above 1 % of the signal's range.
+//! 1/[`APERIODIC_RATIO`] of the residual that the best pair of real exponentials (or their
+//! critically damped limit) leaves (an overdamped curve is fitted as well by two real poles, an
+//! oscillation is not); its reduction of the background-only residual must be significant
+//! (F-test at [`SIGNIFICANCE`]); and its amplitude must stand above the recorder noise and above
+//! 1 % of the signal's range.
 //!
 //! What does not live here: which span of the trace is fitted (window.rs), verdicts.
 
-use crate::numeric::{interpolate, mean_over, solve_dense};
+use crate::numeric::{interpolate, mean_over};
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 use std::f64::consts::PI;
 use std::fmt;
@@ -137,153 +141,165 @@ impl fmt::Display for NoMode {
 
 /// Background terms of the highest background (a cubic: u⁰ … u³).
 const MAX_POWERS: usize = 4;
-/// Columns of the largest least-squares problem: the background's and the mode's two.
-const MAX_COLUMNS: usize = MAX_POWERS + 2;
+/// Samples between exact evaluations of a column's exponential: in between, each sample is the
+/// one before times the step's factor (a complex one for a sinusoid), so a column costs one
+/// multiplication per sample and its rounding stays within that of 16 products.
+const RESYNC: usize = 16;
 
-/// The resampled signal, `x[j]` at `t[j] = j·dt` from the span's start, with what every candidate
-/// of the search shares: the polynomial background's columns up to the background's degree and
-/// their sums of products. A lower degree's columns and sums are the leading ones of a higher's.
+/// The resampled signal, `x[j]` at `t_j = j·dt` from the span's start, with what every candidate
+/// of the search shares: an orthonormal basis of the polynomial background up to the
+/// background's degree and the signal's coordinates on it. The basis is nested (its first
+/// `d + 1` columns span the polynomials of degree `d`), so one pass over a candidate's columns
+/// serves every degree, and a least-squares fit on the background plus two columns reduces to a
+/// 2 × 2 system on the columns' parts outside the background.
 struct Series {
     x: Vec<f64>,
-    t: Vec<f64>,
-    /// Columns per row, `u⁰ … u^D` with `u = 2j/(n − 1) − 1` from −1 to 1.
-    powers: usize,
-    /// Row `j` at `poly[j·powers ..][.. powers]`.
-    poly: Vec<f64>,
-    /// `Σ_j p_a·p_b` (`powers × powers`, symmetric) and `Σ_j p_a·x_j`.
-    gram: Vec<f64>,
-    moment: Vec<f64>,
+    dt: f64,
+    /// Row `j` of the basis (the highest degree's `D + 1` columns, then zeros): fixed-size rows
+    /// keep every loop over them unrolled.
+    q: Vec<[f64; MAX_POWERS]>,
+    /// `q_k·x` and `x·x`.
+    qx: [f64; MAX_POWERS],
+    xx: f64,
 }
 
 impl Series {
     fn new(x: Vec<f64>, dt: f64, max_degree: usize) -> Self {
         let n = x.len();
         let powers = max_degree + 1;
-        let t = (0..n).map(|j| j as f64 * dt).collect();
-        let mut poly = vec![0.0; n * powers];
-        for (j, row) in poly.chunks_exact_mut(powers).enumerate() {
-            let u = 2.0 * j as f64 / (n - 1) as f64 - 1.0;
-            let mut pw = 1.0;
-            for r in row.iter_mut() {
-                *r = pw;
-                pw *= u;
-            }
-        }
-        let mut gram = vec![0.0; powers * powers];
-        let mut moment = vec![0.0; powers];
-        for (row, &xj) in poly.chunks_exact(powers).zip(&x) {
-            for a in 0..powers {
-                moment[a] += row[a] * xj;
-                for b in a..powers {
-                    gram[a * powers + b] += row[a] * row[b];
+        // Gram–Schmidt of u⁰ … u^D (u from −1 to 1), twice over for orthogonality to rounding.
+        let u: Vec<f64> = (0..n).map(|j| 2.0 * j as f64 / (n - 1) as f64 - 1.0).collect();
+        let mut power = vec![1.0; n];
+        let mut cols: Vec<Vec<f64>> = Vec::with_capacity(powers);
+        for _ in 0..powers {
+            let mut v = power.clone();
+            for _ in 0..2 {
+                for q in &cols {
+                    let c = dot(q, &v);
+                    for (vj, qj) in v.iter_mut().zip(q) {
+                        *vj -= c * qj;
+                    }
                 }
             }
-        }
-        for a in 0..powers {
-            for b in 0..a {
-                gram[a * powers + b] = gram[b * powers + a];
+            let norm = dot(&v, &v).sqrt();
+            for vj in &mut v {
+                *vj /= norm;
+            }
+            cols.push(v);
+            for (p, uj) in power.iter_mut().zip(&u) {
+                *p *= uj;
             }
         }
-        Self { x, t, powers, poly, gram, moment }
+        let q = (0..n)
+            .map(|j| {
+                let mut row = [0.0; MAX_POWERS];
+                row.iter_mut().zip(&cols).for_each(|(r, c)| *r = c[j]);
+                row
+            })
+            .collect();
+        let mut qx = [0.0; MAX_POWERS];
+        for (k, c) in cols.iter().enumerate() {
+            qx[k] = dot(c, &x);
+        }
+        let xx = dot(&x, &x);
+        Self { x, dt, q, qx, xx }
     }
 
     fn len(&self) -> usize {
         self.x.len()
     }
-
-    /// The background's columns of row `j` up to `degree`.
-    fn row(&self, j: usize, degree: usize) -> &[f64] {
-        &self.poly[j * self.powers..][..=degree]
-    }
 }
 
-/// Least-squares coefficients of `x` on the background of `degree` plus the columns `c` and `d`
-/// (the background's first, then `c`, `d`): the normal equations from the series' cached sums and
-/// the sums that involve `c` and `d`, each summed over the rows in order.
-fn coefficients(s: &Series, degree: usize, c: &[f64], d: &[f64]) -> Option<[f64; MAX_COLUMNS]> {
-    let k = degree + 1;
-    let m = k + 2;
-    let (mut pc, mut pd) = ([0.0; MAX_POWERS], [0.0; MAX_POWERS]);
-    let (mut cc, mut cd, mut dd, mut cx, mut dx) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for (j, ((&cj, &dj), &xj)) in c.iter().zip(d).zip(&s.x).enumerate() {
-        for (a, &p) in s.row(j, degree).iter().enumerate() {
-            pc[a] += p * cj;
-            pd[a] += p * dj;
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// What a least-squares fit on the background plus the columns `c` and `d` needs of them: their
+/// coordinates on the basis, their products with each other and with the signal.
+struct Sums {
+    qc: [f64; MAX_POWERS],
+    qd: [f64; MAX_POWERS],
+    cc: f64,
+    cd: f64,
+    dd: f64,
+    cx: f64,
+    dx: f64,
+}
+
+impl Sums {
+    /// One pass over the rows (every basis column: the fit of each degree takes its leading ones).
+    fn of(s: &Series, c: &[f64], d: &[f64]) -> Self {
+        // Lanes: the basis's columns and the signal, then c and d: every product is one lane of
+        // a fixed-width multiply-add, the rows' order of summation kept per lane.
+        let (mut with_c, mut with_d) = ([0.0; MAX_POWERS + 2], [0.0; MAX_POWERS + 2]);
+        for (((&cj, &dj), &xj), row) in c.iter().zip(d).zip(&s.x).zip(&s.q) {
+            let lanes = [row[0], row[1], row[2], row[3], xj, cj];
+            for k in 0..MAX_POWERS + 2 {
+                with_c[k] += lanes[k] * cj;
+                with_d[k] += lanes[k] * dj;
+            }
         }
-        cx += cj * xj;
-        dx += dj * xj;
-        cc += cj * cj;
-        cd += cj * dj;
-        dd += dj * dj;
+        let mut m = Self { qc: [0.0; MAX_POWERS], qd: [0.0; MAX_POWERS], cc: 0.0, cd: 0.0, dd: 0.0, cx: 0.0, dx: 0.0 };
+        m.qc.copy_from_slice(&with_c[..MAX_POWERS]);
+        m.qd.copy_from_slice(&with_d[..MAX_POWERS]);
+        (m.cx, m.cc, m.dx, m.cd) =
+            (with_c[MAX_POWERS], with_c[MAX_POWERS + 1], with_d[MAX_POWERS], with_d[MAX_POWERS + 1]);
+        m.dd = d.iter().map(|v| v * v).sum();
+        m
     }
-    let mut ata = [0.0; MAX_COLUMNS * MAX_COLUMNS];
-    let mut atb = [0.0; MAX_COLUMNS];
-    for a in 0..k {
-        ata[a * m..a * m + k].copy_from_slice(&s.gram[a * s.powers..][..k]);
-        ata[a * m + k] = pc[a];
-        ata[a * m + k + 1] = pd[a];
-        ata[k * m + a] = pc[a];
-        ata[(k + 1) * m + a] = pd[a];
-        atb[a] = s.moment[a];
-    }
-    ata[k * m + k] = cc;
-    ata[k * m + k + 1] = cd;
-    ata[(k + 1) * m + k] = cd;
-    ata[(k + 1) * m + k + 1] = dd;
-    atb[k] = cx;
-    atb[k + 1] = dx;
-    solve_dense(&mut ata[..m * m], &mut atb[..m], m)?;
-    Some(atb)
-}
 
-/// The residual of row `j` under the coefficients `coef` (background's, then `c`'s and `d`'s).
-fn residual_at(s: &Series, degree: usize, coef: &[f64; MAX_COLUMNS], j: usize, cj: f64, dj: f64) -> f64 {
-    let k = degree + 1;
-    let fitted = s.row(j, degree).iter().zip(coef).map(|(r, c)| r * c).chain([cj * coef[k], dj * coef[k + 1]]);
-    s.x[j] - fitted.sum::<f64>()
+    /// The coefficients of `c` and `d` in the fit on the background of `degree` (the 2 × 2 normal
+    /// equations of their parts outside it) and the residual sum of squares those equations give
+    /// (`|x⊥|² − b·G⁻¹·b`, exact in exact arithmetic, within the rounding of `|x⊥|²` here);
+    /// `None` when the columns are dependent on each other and the background.
+    fn solve(&self, s: &Series, degree: usize) -> Option<([f64; 2], f64)> {
+        let k = degree + 1;
+        let (qc, qd, qx) = (&self.qc[..k], &self.qd[..k], &s.qx[..k]);
+        let g00 = self.cc - dot(qc, qc);
+        let g01 = self.cd - dot(qc, qd);
+        let g11 = self.dd - dot(qd, qd);
+        let b0 = self.cx - dot(qc, qx);
+        let b1 = self.dx - dot(qd, qx);
+        let det = g00 * g11 - g01 * g01;
+        if !(det > 0.0) {
+            return None;
+        }
+        let (a, b) = ((g11 * b0 - g01 * b1) / det, (g00 * b1 - g01 * b0) / det);
+        let rss = (s.xx - dot(qx, qx) - (a * b0 + b * b1)).max(0.0);
+        (a.is_finite() && b.is_finite() && rss.is_finite()).then_some(([a, b], rss))
+    }
 }
 
 /// Least-squares fit of `x` on the background of `degree` plus the columns `c` and `d`: the
-/// residuals into `res` and the two columns' coefficients; `None` when the normal equations are
-/// singular or a residual is not finite.
+/// residuals, each computed from its row, into `res` and the two columns' coefficients; `None`
+/// when the columns are dependent or a residual is not finite.
 fn project(s: &Series, degree: usize, c: &[f64], d: &[f64], res: &mut Vec<f64>) -> Option<[f64; 2]> {
-    let coef = coefficients(s, degree, c, d)?;
-    res.clear();
-    res.extend((0..s.len()).map(|j| residual_at(s, degree, &coef, j, c[j], d[j])));
-    res.iter().all(|r| r.is_finite()).then_some([coef[degree + 1], coef[degree + 2]])
-}
-
-/// The residual sum of squares of the same fit, without keeping the residuals.
-fn project_rss(s: &Series, degree: usize, c: &[f64], d: &[f64]) -> Option<f64> {
-    let coef = coefficients(s, degree, c, d)?;
-    let mut sum = 0.0;
-    for j in 0..s.len() {
-        let r = residual_at(s, degree, &coef, j, c[j], d[j]);
-        if !r.is_finite() {
-            return None;
-        }
-        sum += r * r;
+    let sums = Sums::of(s, c, d);
+    let ([a, b], _) = sums.solve(s, degree)?;
+    // The background's coefficients on the basis (zero beyond `degree`).
+    let mut beta = [0.0; MAX_POWERS];
+    for (k, bk) in beta.iter_mut().enumerate().take(degree + 1) {
+        *bk = s.qx[k] - a * sums.qc[k] - b * sums.qd[k];
     }
-    Some(sum)
+    res.resize(s.len(), 0.0);
+    let mut finite = true;
+    for (r, ((&xj, row), (&cj, &dj))) in res.iter_mut().zip(s.x.iter().zip(&s.q).zip(c.iter().zip(d))) {
+        let fitted = row[0] * beta[0] + row[1] * beta[1] + row[2] * beta[2] + row[3] * beta[3];
+        *r = xj - fitted - a * cj - b * dj;
+        finite &= r.is_finite();
+    }
+    finite.then_some([a, b])
 }
 
 fn sum_sq(r: &[f64]) -> f64 {
     r.iter().map(|v| v * v).sum()
 }
 
-/// Residual sum of squares of the background of `degree` alone.
+/// Residual sum of squares of the background of `degree` alone, each residual from its row.
 fn background_rss(s: &Series, degree: usize) -> f64 {
-    let m = degree + 1;
-    let mut ata = [0.0; MAX_POWERS * MAX_POWERS];
-    let mut atb = [0.0; MAX_POWERS];
-    for a in 0..m {
-        ata[a * m..(a + 1) * m].copy_from_slice(&s.gram[a * s.powers..][..m]);
-        atb[a] = s.moment[a];
-    }
-    if solve_dense(&mut ata[..m * m], &mut atb[..m], m).is_none() {
-        return f64::INFINITY;
-    }
-    (0..s.len()).map(|j| (s.x[j] - s.row(j, degree).iter().zip(&atb).map(|(r, c)| r * c).sum::<f64>()).powi(2)).sum()
+    let mut beta = [0.0; MAX_POWERS];
+    beta[..=degree].copy_from_slice(&s.qx[..=degree]);
+    s.x.iter().zip(&s.q).map(|(&xj, row)| (xj - (0..MAX_POWERS).map(|k| row[k] * beta[k]).sum::<f64>()).powi(2)).sum()
 }
 
 /// The two columns of the candidate mode, reused by every candidate of a search.
@@ -294,26 +310,67 @@ struct Columns {
 }
 
 impl Columns {
-    /// The damped sinusoid `e^{−σt}·cos ωt`, `e^{−σt}·sin ωt` at the series' times.
-    fn sinusoid(&mut self, t: &[f64], sigma: f64, omega: f64) {
-        self.fill(t, |tj| {
+    /// The damped sinusoid `e^{−σt}·cos ωt`, `e^{−σt}·sin ωt` at `t_j = j·dt`, `n` samples.
+    fn sinusoid(&mut self, n: usize, dt: f64, sigma: f64, omega: f64) {
+        let exact = |j: usize| {
+            let tj = j as f64 * dt;
             let e = (-sigma * tj).exp();
-            [e * (omega * tj).cos(), e * (omega * tj).sin()]
-        });
+            let (sin, cos) = (omega * tj).sin_cos();
+            [e * cos, e * sin]
+        };
+        let [zr, zi] = exact(1);
+        fill(&mut self.c, &mut self.d, n, exact, |[re, im]| [re * zr - im * zi, re * zi + im * zr], |v| v);
     }
 
-    /// Two real exponentials `e^{−λ₁t}`, `e^{−λ₂t}`.
-    fn real_pair(&mut self, t: &[f64], l1: f64, l2: f64) {
-        self.fill(t, |tj| [(-l1 * tj).exp(), (-l2 * tj).exp()]);
+    /// Two real exponentials of rates `μ ± δ`, as the basis of the same span that stays one at
+    /// `δ = 0`: `e^{−μt}·cosh δt` and `e^{−μt}·sinh(δt)/δ` (`t·e^{−μt}` at `δ = 0`, the
+    /// critically damped pair). Both by the hyperbolic rotation from one sample to the next.
+    fn real_pair(&mut self, n: usize, dt: f64, mu: f64, delta: f64) {
+        // sinh(δt)/δ, and t where δ = 0.
+        let shc = |t: f64| if delta == 0.0 { t } else { (delta * t).sinh() / delta };
+        let (ch, sh) = ((delta * dt).cosh(), shc(dt));
+        let kappa = delta * delta;
+        let z = (-mu * dt).exp();
+        let exact = |j: usize| {
+            let tj = j as f64 * dt;
+            [(-mu * tj).exp(), (delta * tj).cosh(), shc(tj)]
+        };
+        let next = |[e, cosh, sinh]: [f64; 3]| [e * z, cosh * ch + kappa * sinh * sh, sinh * ch + cosh * sh];
+        fill(&mut self.c, &mut self.d, n, exact, next, |[e, cosh, sinh]| [e * cosh, e * sinh]);
     }
+}
 
-    fn fill(&mut self, t: &[f64], f: impl Fn(f64) -> [f64; 2]) {
-        self.c.clear();
-        self.d.clear();
-        for &tj in t {
-            let [c, d] = f(tj);
-            self.c.push(c);
-            self.d.push(d);
+/// `n` samples of two columns from a state that `exact(j)` gives at any sample and `next` carries
+/// to the one after: exact at every [`RESYNC`]-th sample, carried in between; `out` maps a state
+/// to the two columns' values.
+fn fill<S: Copy>(
+    c: &mut Vec<f64>,
+    d: &mut Vec<f64>,
+    n: usize,
+    exact: impl Fn(usize) -> S,
+    next: impl Fn(S) -> S,
+    out: impl Fn(S) -> [f64; 2],
+) {
+    c.resize(n, 0.0);
+    d.resize(n, 0.0);
+    for (b, (cb, db)) in c.chunks_mut(RESYNC).zip(d.chunks_mut(RESYNC)).enumerate() {
+        let mut state = exact(b * RESYNC);
+        for (cj, dj) in cb.iter_mut().zip(db.iter_mut()) {
+            [*cj, *dj] = out(state);
+            state = next(state);
+        }
+    }
+}
+
+/// `e^{−λ·j·dt}` for `j < n` into `out`, by the same blocks as [`fill`].
+fn exponential(out: &mut Vec<f64>, n: usize, dt: f64, lambda: f64) {
+    let z = (-lambda * dt).exp();
+    out.resize(n, 0.0);
+    for (b, block) in out.chunks_mut(RESYNC).enumerate() {
+        let mut e = (-lambda * (b * RESYNC) as f64 * dt).exp();
+        for v in block {
+            *v = e;
+            e *= z;
         }
     }
 }
@@ -325,6 +382,7 @@ fn minimise(
     residuals: &mut dyn FnMut([f64; 2], &mut Vec<f64>) -> bool,
     start: [f64; 2],
     scale: [f64; 2],
+    line_search: bool,
 ) -> ([f64; 2], f64) {
     let (mut r, mut rq, mut rt) = (Vec::new(), Vec::new(), Vec::new());
     if !residuals(start, &mut r) {
@@ -360,8 +418,26 @@ fn minimise(
             let step = [-(d1 * g0 - a01 * g1) / det, -(d0 * g1 - a01 * g0) / det];
             let trial = [p[0] + step[0], p[1] + step[1]];
             if residuals(trial, &mut rt) {
-                let f1 = sum_sq(&rt);
+                let mut f1 = sum_sq(&rt);
                 if f1 < f0 {
+                    let mut trial = trial;
+                    // The parabola through f0, its slope along the step and f1: where a
+                    // Gauss–Newton step overshoots or falls short (a large residual's curvature
+                    // that JᵀJ misses), one more evaluation at its minimum saves the iterations of
+                    // a zigzag.
+                    let slope = 2.0 * (g0 * step[0] + g1 * step[1]);
+                    let curvature = f1 - f0 - slope;
+                    if line_search && slope < 0.0 && curvature > 0.0 {
+                        let alpha = (-slope / (2.0 * curvature)).min(4.0);
+                        let better = [p[0] + alpha * step[0], p[1] + alpha * step[1]];
+                        if !(0.7..=1.5).contains(&alpha) && residuals(better, &mut rq) {
+                            let fa = sum_sq(&rq);
+                            if fa < f1 {
+                                (trial, f1) = (better, fa);
+                                std::mem::swap(&mut rt, &mut rq);
+                            }
+                        }
+                    }
                     let converged = f0 - f1 <= 1e-12 * f0;
                     p = trial;
                     std::mem::swap(&mut r, &mut rt);
@@ -382,33 +458,31 @@ fn minimise(
 
 /// The start of the search for each background degree `1..=max_degree` (index `degree − 1`): the
 /// best (σ, ω) of a grid over frequency and damping and its residual sum of squares. Each
-/// candidate's columns are computed once (its cosine and sine once for the three dampings) and
-/// projected on every background.
+/// candidate's columns are computed once (its cosine and sine once for the three dampings), and
+/// one pass over them gives every background's fit.
 fn sinusoid_grid(s: &Series, max_degree: usize, omega_lo: f64, omega_hi: f64) -> Vec<([f64; 2], f64)> {
     let mut best = vec![([0.0, omega_lo], f64::INFINITY); max_degree];
-    let mut cols = Columns::default();
-    let (mut cos_wt, mut sin_wt) = (Vec::new(), Vec::new());
+    let (n, dt) = (s.len(), s.dt);
+    let mut wave = Columns::default();
+    let mut damped = Columns::default();
+    let mut envelope = Vec::new();
     let steps = 40;
     for i in 0..=steps {
         let omega = omega_lo * (omega_hi / omega_lo).powf(f64::from(i) / f64::from(steps));
-        cos_wt.clear();
-        sin_wt.clear();
-        for &tj in &s.t {
-            let (sin, cos) = (omega * tj).sin_cos();
-            cos_wt.push(cos);
-            sin_wt.push(sin);
-        }
+        wave.sinusoid(n, dt, 0.0, omega);
         for zeta in [0.05, 0.2, 0.45] {
             let p = [zeta / (1.0_f64 - zeta * zeta).sqrt() * omega, omega];
-            cols.c.clear();
-            cols.d.clear();
-            for ((&tj, &cos), &sin) in s.t.iter().zip(&cos_wt).zip(&sin_wt) {
-                let e = (-p[0] * tj).exp();
-                cols.c.push(e * cos);
-                cols.d.push(e * sin);
+            exponential(&mut envelope, n, dt, p[0]);
+            damped.c.resize(n, 0.0);
+            damped.d.resize(n, 0.0);
+            for (((c, d), &e), (&cos, &sin)) in
+                damped.c.iter_mut().zip(damped.d.iter_mut()).zip(&envelope).zip(wave.c.iter().zip(&wave.d))
+            {
+                (*c, *d) = (e * cos, e * sin);
             }
+            let sums = Sums::of(s, &damped.c, &damped.d);
             for (degree, best) in (1..=max_degree).zip(best.iter_mut()) {
-                let r = project_rss(s, degree, &cols.c, &cols.d).unwrap_or(f64::INFINITY);
+                let r = sums.solve(s, degree).map_or(f64::INFINITY, |(_, rss)| rss);
                 if r < best.1 {
                     *best = (p, r);
                 }
@@ -426,10 +500,10 @@ fn fit_sinusoid(s: &Series, degree: usize, grid: ([f64; 2], f64)) -> Option<([f6
     }
     let mut cols = Columns::default();
     let mut res_c = |p: [f64; 2], out: &mut Vec<f64>| {
-        cols.sinusoid(&s.t, p[0], p[1]);
+        cols.sinusoid(s.len(), s.dt, p[0], p[1]);
         project(s, degree, &cols.c, &cols.d, out).is_some()
     };
-    let (p, rss) = minimise(&mut res_c, grid.0, [grid.0[1], grid.0[1]]);
+    let (p, rss) = minimise(&mut res_c, grid.0, [grid.0[1], grid.0[1]], false);
     rss.is_finite().then_some((p, rss))
 }
 
@@ -463,18 +537,46 @@ fn resample(t: &[f64], y: &[f64], a: f64, b: f64) -> Result<(Vec<f64>, f64, bool
 
 /// The residual sum of squares of the aperiodic rival: the background of `degree` plus two real
 /// exponentials, decaying or growing (as many parameters as the damped sinusoid). The grid's
-/// exponentials are computed once per rate, not once per pair.
+/// exponentials, their coordinates on the background and their products are computed once per
+/// rate, so a pair costs no pass over the rows.
 fn aperiodic_rss(s: &Series, degree: usize, span: f64) -> f64 {
-    let equal = |p: [f64; 2]| (p[0] - p[1]).abs() < 1e-6 * (p[0].abs() + p[1].abs()).max(1e-9);
     let rates: Vec<f64> = [-2.0, -0.5, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0].iter().map(|r| r / span).collect();
-    let exps: Vec<Vec<f64>> = rates.iter().map(|&l| s.t.iter().map(|&tj| (-l * tj).exp()).collect()).collect();
+    let (n, dt) = (s.len(), s.dt);
+    let exps: Vec<Vec<f64>> = rates
+        .iter()
+        .map(|&l| {
+            let mut e = Vec::with_capacity(n);
+            exponential(&mut e, n, dt, l);
+            e
+        })
+        .collect();
+    let on_basis: Vec<[f64; MAX_POWERS]> = exps
+        .iter()
+        .map(|e| {
+            let mut qe = [0.0; MAX_POWERS];
+            for (&ej, row) in e.iter().zip(&s.q) {
+                for k in 0..MAX_POWERS {
+                    qe[k] += row[k] * ej;
+                }
+            }
+            qe
+        })
+        .collect();
+    let with_x: Vec<f64> = exps.iter().map(|e| dot(e, &s.x)).collect();
+    let gram: Vec<Vec<f64>> = exps.iter().map(|a| exps.iter().map(|b| dot(a, b)).collect()).collect();
     let mut best = ([0.0, 0.0], f64::INFINITY);
     for (i, &l1) in rates.iter().enumerate() {
-        for (k, &l2) in rates.iter().enumerate().skip(i + 1) {
-            if equal([l1, l2]) {
-                continue;
-            }
-            let r = project_rss(s, degree, &exps[i], &exps[k]).unwrap_or(f64::INFINITY);
+        for (m, &l2) in rates.iter().enumerate().skip(i + 1) {
+            let sums = Sums {
+                qc: on_basis[i],
+                qd: on_basis[m],
+                cc: gram[i][i],
+                cd: gram[i][m],
+                dd: gram[m][m],
+                cx: with_x[i],
+                dx: with_x[m],
+            };
+            let r = sums.solve(s, degree).map_or(f64::INFINITY, |(_, rss)| rss);
             if r < best.1 {
                 best = ([l1, l2], r);
             }
@@ -483,16 +585,19 @@ fn aperiodic_rss(s: &Series, degree: usize, span: f64) -> f64 {
     if !best.1.is_finite() {
         return f64::INFINITY;
     }
+    // Refined as (μ, δ²), the pair's mean rate and their half-difference squared (δ² < 0 is
+    // taken as 0). An oscillation's best aperiodic fit is the critically damped limit δ → 0,
+    // which the rates themselves only crawl towards (the fit is even in δ, flat across the
+    // diagonal); on δ² the search reaches it in a step or two, and distinct rates as before.
     let mut cols = Columns::default();
     let mut res_r = |p: [f64; 2], out: &mut Vec<f64>| {
-        if equal(p) {
-            return false;
-        }
-        cols.real_pair(&s.t, p[0], p[1]);
+        cols.real_pair(n, dt, p[0], p[1].max(0.0).sqrt());
         project(s, degree, &cols.c, &cols.d, out).is_some()
     };
-    let scale = [best.0[0].abs().max(1.0 / span), best.0[1].abs().max(1.0 / span)];
-    minimise(&mut res_r, best.0, scale).1
+    let [l1, l2] = best.0;
+    let start = [0.5 * (l1 + l2), (0.5 * (l2 - l1)).powi(2)];
+    let scale = [start[0].abs().max(1.0 / span), start[1].max(1.0 / (span * span))];
+    minimise(&mut res_r, start, scale, true).1
 }
 
 /// Whether the mode's reduction of the background-only residual is significant: an F-test with
@@ -542,7 +647,7 @@ pub fn dominant_mode(t: &[f64], y: &[f64], a: f64, b: f64, background: Backgroun
     let Some((degree, p, rss_mode)) = chosen else { return Err(NoMode::NoFit) };
     let (sigma, omega) = (p[0], p[1].abs());
     let mut cols = Columns::default();
-    cols.sinusoid(&s.t, sigma, omega);
+    cols.sinusoid(s.len(), s.dt, sigma, omega);
     let Some([ca, cb]) = project(&s, degree, &cols.c, &cols.d, &mut Vec::new()) else { return Err(NoMode::NoFit) };
     let omega_n = sigma.hypot(omega);
     // A box mean of e^{st} over [t, t + T] is e^{st}·(e^{sT} − 1)/(sT): undo that gain.
@@ -677,6 +782,39 @@ mod tests {
         assert!(dominant_mode(&t, &flat, 0.0, 1.0, Background::Ramp, sigma).is_err());
     }
 
+    /// The columns carried from sample to sample (issue 16) stay within the rounding of their
+    /// closed forms over 400 samples, relative to the column's largest value: 1e-15 per radian or
+    /// e-fold of the largest argument (the closed form's own error, `ω·t` and `λ·t` rounded), plus
+    /// 1e-15. Damped, undamped and growing sinusoids; distinct, growing and equal real rates
+    /// (`t·e^{−μt}` at δ = 0).
+    #[test]
+    fn carried_columns_are_their_closed_forms() {
+        let (n, dt) = (400, 0.0175);
+        let close = |got: &[f64], want: &dyn Fn(f64) -> f64, rate: f64, what: &str| {
+            let want: Vec<f64> = (0..n).map(|j| want(j as f64 * dt)).collect();
+            let top = want.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            let err = got.iter().zip(&want).fold(0.0_f64, |m, (g, w)| m.max((g - w).abs()));
+            let bound = 1e-15 * (1.0 + rate * n as f64 * dt);
+            assert!(err <= bound * top, "{what}: {:e} of the largest value, above {bound:e}", err / top);
+        };
+        let mut cols = Columns::default();
+        for (sigma, omega) in [(2.0, 9.7), (0.0, 62.8), (-0.3, 1.1), (30.0, 3.0)] {
+            cols.sinusoid(n, dt, sigma, omega);
+            let rate = f64::abs(sigma).max(omega);
+            close(&cols.c, &|t| (-sigma * t).exp() * (omega * t).cos(), rate, "cos");
+            close(&cols.d, &|t| (-sigma * t).exp() * (omega * t).sin(), rate, "sin");
+        }
+        for (mu, delta) in [(2.5, 0.0), (3.0, 1e-9), (26.7, 8.9), (-0.2, 0.1), (8.0, 40.0)] {
+            cols.real_pair(n, dt, mu, delta);
+            let (l1, l2) = (mu - delta, mu + delta);
+            let rate = l1.abs().max(l2.abs());
+            close(&cols.c, &|t| 0.5 * ((-l1 * t).exp() + (-l2 * t).exp()), rate, "cosh");
+            let sinh =
+                |t: f64| if delta == 0.0 { t * (-mu * t).exp() } else { (-mu * t).exp() * (delta * t).sinh() / delta };
+            close(&cols.d, &sinh, rate, "sinh");
+        }
+    }
+
     #[test]
     fn too_short_a_span_says_how_many_points_it_needs() {
         let t: Vec<f64> = (0..=100).map(|i| f64::from(i) * 0.1).collect();
@@ -685,14 +823,20 @@ mod tests {
         assert!(e.to_string().contains("11 resampled points") && e.to_string().contains("needs 18"), "{e}");
     }
 
-    /// Regression guard of the caching (issue 16): the cached fit gives the same bits as the fit
-    /// before it (`reference.rs`, kept verbatim) on modes of every frequency and damping the
-    /// search covers, on straight, curved and cubic backgrounds and a governor's exponential, at
-    /// recorder rates from 1 kHz to 30 /s, over short and long spans (longer boxes), with and
-    /// without noise, and on aperiodic curves, flat and too short spans; the set reaches a mode and
-    /// the ways of not reporting one, so every branch's numbers are compared.
+    /// Regression guard of the fast fit (issue 16) against the fit before it (`reference.rs`, the
+    /// normal equations on powers of u, every column from `exp` and `sin_cos`, the rival's rates
+    /// searched as such), on modes of every frequency and damping the search covers, on straight,
+    /// curved and cubic backgrounds and a governor's exponential, at recorder rates from 1 kHz to
+    /// 30 /s, over short and long spans (longer boxes), with and without noise, and on aperiodic
+    /// curves, flat and too short spans. Where the reference reports a mode the fast fit reports
+    /// the same one, every number within 1e-6 relative (the two differ by rounding and by where
+    /// each search stops, measured at most 5.4e-8 over 6 000 such fits); where it reports none,
+    /// so does the fast fit. The reason may differ where no mode is there to fit (a bare
+    /// background fits every candidate to rounding). On 6 000 fits one verdict differs: a clean
+    /// ζ = 0.7 mode at 30 /s that the rival, now reaching its critically damped limit, fits
+    /// within a factor 2.97.
     #[test]
-    fn the_cached_fit_gives_the_bits_of_the_fit_before_it() {
+    fn the_fast_fit_finds_the_modes_of_the_fit_before_it() {
         let mut state = 0x9E37_79B9_7F4A_7C15_u64;
         let mut uniform = move || {
             state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
@@ -747,7 +891,21 @@ mod tests {
             for background in [Background::Ramp, Background::LoadStep] {
                 let new = dominant_mode(&t, &y, from, span, background, noise);
                 let old = reference::dominant_mode(&t, &y, from, span, background, noise);
-                assert_eq!(format!("{new:?}"), format!("{old:?}"), "case {case}, {background:?}, {fs}/s over {span} s");
+                let at = format!("case {case}, {background:?}, {fs}/s over {span} s: {new:?} against {old:?}");
+                match (&new, &old) {
+                    (Ok(n), Ok(o)) => {
+                        let pairs = [
+                            (n.damped_hz, o.damped_hz),
+                            (n.natural_hz, o.natural_hz),
+                            (n.damping_ratio, o.damping_ratio),
+                            (n.amplitude, o.amplitude),
+                            (n.cycles, o.cycles),
+                        ];
+                        assert!(pairs.iter().all(|(a, b)| (a - b).abs() <= 1e-6 * b.abs()), "{at}");
+                    }
+                    (Err(_), Err(_)) => {}
+                    _ => panic!("{at}"),
+                }
                 kinds.insert(match &new {
                     Ok(_) => "a mode".to_owned(),
                     Err(why) => format!("{why:?}").split([' ', '{']).next().unwrap_or_default().to_owned(),
