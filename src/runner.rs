@@ -155,8 +155,8 @@ pub fn simulate_model_with(
 /// columns of 10 001 samples, 1.9 MB) whole, a longer case in part. Freed and allocated again,
 /// those pages were faulted in afresh for every case of a sweep (36 000 page faults against
 /// 15 000 for 800 sweep cases; 1 620–1 730 against 1 770–1 800 cases/s on 2 threads). A sweep
-/// recycles each point's trace; a suite does not (its reports are drawn after the cases, and
-/// its peak memory is the other target).
+/// recycles each point's trace, a suite each case's full trace once [`thin_trace`] has taken the
+/// rows its reports draw.
 const SPARE_BYTES: usize = 2 << 20;
 
 thread_local! {
@@ -465,7 +465,14 @@ pub fn thin_trace(trace: Trace, stride: usize) -> Trace {
         })
         .and_then(|t| trace.channels().iter().try_fold(t, |t, c| t.with_channel(&c.name, pick(&c.values))));
     // The rows of a valid trace make a valid trace: times still increase, values stay finite.
-    thin.unwrap_or(trace)
+    // The full trace's buffers serve this thread's next simulation ([`recycle`]).
+    match thin {
+        Ok(thin) => {
+            recycle(trace);
+            thin
+        }
+        Err(_) => trace,
+    }
 }
 
 /// The stride of `interval_s` on a trace sampled every `step_s` (1: every sample).
