@@ -175,9 +175,9 @@ fn suite(b: Bencher, formats: Formats) {
     });
 }
 
-/// A sweep of 8 ten-second grid points of `unit` on the 2 Hz/s ramp, timed in cases/s on a rayon
-/// pool of `threads`.
-fn bench_sweep(b: Bencher, threads: usize, unit: &str, params: [&str; 3]) {
+/// A sweep of `points` ten-second grid points of `unit` on the 2 Hz/s ramp (the grid `params`
+/// spans), timed in cases/s on a rayon pool of `threads`.
+fn bench_sweep(b: Bencher, threads: usize, unit: &str, params: [&str; 3], points: usize) {
     let spec = SweepSpec {
         unit_path: profiles().join(unit),
         profile_path: profiles().join("profiles/rocof-2hz-1s.toml"),
@@ -186,7 +186,7 @@ fn bench_sweep(b: Bencher, threads: usize, unit: &str, params: [&str; 3]) {
         metrics: Vec::new(),
         heatmap: None,
     };
-    b.counter(ItemsCount::new(8_usize))
+    b.counter(ItemsCount::new(points))
         .bench(|| inertia_score::sweep::run(&spec, None, Some(threads), &|| {}).expect("sweep runs"));
 }
 
@@ -195,7 +195,7 @@ fn bench_sweep(b: Bencher, threads: usize, unit: &str, params: [&str; 3]) {
 #[divan::bench(args = [1, 2], sample_count = 10)]
 fn sweep_cases_per_second(b: Bencher, threads: usize) {
     let params = ["machine.damping_ratio=0.1,0.15,0.2,0.25", "rocof=1,2", "profile.duration_s=10"];
-    bench_sweep(b, threads, "units/frades2-fixed-speed.toml", params);
+    bench_sweep(b, threads, "units/frades2-fixed-speed.toml", params, 8);
 }
 
 /// The issue-16 sweep target (≥ 100 000 ten-second DFIM cases per minute on 2 threads): the DFIM
@@ -207,6 +207,21 @@ fn sweep_dfim_cases_per_second(b: Bencher, threads: usize) {
         threads,
         "units/frades2-dfim-kd8.toml",
         ["controller.kd_s=2,4,6,8", "rocof=1,2", "profile.duration_s=10"],
+        8,
+    );
+}
+
+/// The same target on a sweep of 128 points (64 values of K_d × 2 RoCoFs): a sweep's steady
+/// rate, where the 8-point one also pays, per 8 cases, for reading the files, starting the pool's
+/// threads and their first case's fresh columns.
+#[divan::bench(args = [2], sample_count = 10)]
+fn sweep_dfim_128_points_cases_per_second(b: Bencher, threads: usize) {
+    bench_sweep(
+        b,
+        threads,
+        "units/frades2-dfim-kd8.toml",
+        ["controller.kd_s=2:8:64", "rocof=1,2", "profile.duration_s=10"],
+        128,
     );
 }
 
