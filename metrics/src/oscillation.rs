@@ -35,7 +35,8 @@ use std::fmt;
 /// A mode needs at least this many of its cycles inside the fitted span.
 pub const MIN_CYCLES: f64 = 1.0;
 /// The damped sinusoid must explain the signal this many times better (residual sum of squares)
-/// than two real exponentials, the aperiodic model with as many parameters.
+/// than two real exponentials or their critically damped limit, the aperiodic model with as many
+/// parameters.
 pub const APERIODIC_RATIO: f64 = 4.0;
 /// Level of the F-test of the mode against the background alone.
 pub const SIGNIFICANCE: f64 = 0.01;
@@ -158,9 +159,9 @@ struct Series {
     /// Row `j` of the basis (the highest degree's `D + 1` columns, then zeros): fixed-size rows
     /// keep every loop over them unrolled.
     q: Vec<[f64; MAX_POWERS]>,
-    /// `q_k·x` and `x·x`.
+    /// `q_k·x`, and `|x⊥|²` of the part of `x` outside the whole basis (from its residuals).
     qx: [f64; MAX_POWERS],
-    xx: f64,
+    x_out: f64,
 }
 
 impl Series {
@@ -201,8 +202,8 @@ impl Series {
         for (k, c) in cols.iter().enumerate() {
             qx[k] = dot(c, &x);
         }
-        let xx = dot(&x, &x);
-        Self { x, dt, q, qx, xx }
+        let x_out = x.iter().zip(&q).map(|(&xj, row)| (xj - dot4(row, &qx)).powi(2)).sum();
+        Self { x, dt, q, qx, x_out }
     }
 
     fn len(&self) -> usize {
@@ -214,8 +215,17 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// A basis row's value with the coefficients `beta` (zero beyond the degree).
+fn dot4(row: &[f64; MAX_POWERS], beta: &[f64; MAX_POWERS]) -> f64 {
+    row[0] * beta[0] + row[1] * beta[1] + row[2] * beta[2] + row[3] * beta[3]
+}
+
 /// What a least-squares fit on the background plus the columns `c` and `d` needs of them: their
-/// coordinates on the basis, their products with each other and with the signal.
+/// coordinates on the basis, and the products of their parts outside the whole basis (`c⊥`,
+/// `d⊥`, from their residuals on it) with each other and with the signal. A lower degree's
+/// products add back the basis columns above it, sums of the coordinates' squares: no
+/// difference of two large numbers, where `c·c − Σ q_k·c²` would lose the digits of a column
+/// that lies close to the background (a slow exponential on a cubic: 5 % of the residual).
 struct Sums {
     qc: [f64; MAX_POWERS],
     qd: [f64; MAX_POWERS],
@@ -227,46 +237,56 @@ struct Sums {
 }
 
 impl Sums {
-    /// One pass over the rows (every basis column: the fit of each degree takes its leading ones).
+    /// Two passes over the rows: the coordinates, then the parts outside the basis.
     fn of(s: &Series, c: &[f64], d: &[f64]) -> Self {
-        // Lanes: the basis's columns and the signal, then c and d: every product is one lane of
-        // a fixed-width multiply-add, the rows' order of summation kept per lane.
-        let (mut with_c, mut with_d) = ([0.0; MAX_POWERS + 2], [0.0; MAX_POWERS + 2]);
-        for (((&cj, &dj), &xj), row) in c.iter().zip(d).zip(&s.x).zip(&s.q) {
-            let lanes = [row[0], row[1], row[2], row[3], xj, cj];
-            for k in 0..MAX_POWERS + 2 {
-                with_c[k] += lanes[k] * cj;
-                with_d[k] += lanes[k] * dj;
+        let (mut qc, mut qd) = ([0.0; MAX_POWERS], [0.0; MAX_POWERS]);
+        for ((&cj, &dj), row) in c.iter().zip(d).zip(&s.q) {
+            for k in 0..MAX_POWERS {
+                qc[k] += row[k] * cj;
+                qd[k] += row[k] * dj;
             }
         }
-        let mut m = Self { qc: [0.0; MAX_POWERS], qd: [0.0; MAX_POWERS], cc: 0.0, cd: 0.0, dd: 0.0, cx: 0.0, dx: 0.0 };
-        m.qc.copy_from_slice(&with_c[..MAX_POWERS]);
-        m.qd.copy_from_slice(&with_d[..MAX_POWERS]);
-        (m.cx, m.cc, m.dx, m.cd) =
-            (with_c[MAX_POWERS], with_c[MAX_POWERS + 1], with_d[MAX_POWERS], with_d[MAX_POWERS + 1]);
-        m.dd = d.iter().map(|v| v * v).sum();
+        let outside = c.iter().zip(d).zip(&s.q).map(|((&cj, &dj), row)| (cj - dot4(row, &qc), dj - dot4(row, &qd)));
+        Self::from_parts(qc, qd, outside.zip(&s.x).map(|((c, d), &x)| (c, d, x)))
+    }
+
+    /// The sums of the parts outside the basis `(c⊥_j, d⊥_j, x_j)`, with the coordinates.
+    fn from_parts(qc: [f64; MAX_POWERS], qd: [f64; MAX_POWERS], parts: impl Iterator<Item = (f64, f64, f64)>) -> Self {
+        let mut m = Self { qc, qd, cc: 0.0, cd: 0.0, dd: 0.0, cx: 0.0, dx: 0.0 };
+        for (c, d, x) in parts {
+            m.cc += c * c;
+            m.cd += c * d;
+            m.dd += d * d;
+            m.cx += c * x;
+            m.dx += d * x;
+        }
         m
     }
 
     /// The coefficients of `c` and `d` in the fit on the background of `degree` (the 2 × 2 normal
-    /// equations of their parts outside it) and the residual sum of squares those equations give
-    /// (`|x⊥|² − b·G⁻¹·b`, exact in exact arithmetic, within the rounding of `|x⊥|²` here);
-    /// `None` when the columns are dependent on each other and the background.
+    /// equations of their parts outside it) and the residual sum of squares those equations give,
+    /// `|x⊥|² − b·G⁻¹·b` (exact in exact arithmetic; within the rounding of `|x⊥|²` here, enough
+    /// to rank a search's candidates, while a fit's own residuals come from its rows); `None` when
+    /// the columns are dependent on each other and the background, or the sums are not finite.
     fn solve(&self, s: &Series, degree: usize) -> Option<([f64; 2], f64)> {
-        let k = degree + 1;
-        let (qc, qd, qx) = (&self.qc[..k], &self.qd[..k], &s.qx[..k]);
-        let g00 = self.cc - dot(qc, qc);
-        let g01 = self.cd - dot(qc, qd);
-        let g11 = self.dd - dot(qd, qd);
-        let b0 = self.cx - dot(qc, qx);
-        let b1 = self.dx - dot(qd, qx);
+        let above = degree + 1..MAX_POWERS;
+        let add = |base: f64, a: &[f64; MAX_POWERS], b: &[f64; MAX_POWERS]| {
+            above.clone().fold(base, |sum, k| sum + a[k] * b[k])
+        };
+        let g00 = add(self.cc, &self.qc, &self.qc);
+        let g01 = add(self.cd, &self.qc, &self.qd);
+        let g11 = add(self.dd, &self.qd, &self.qd);
+        let b0 = add(self.cx, &self.qc, &s.qx);
+        let b1 = add(self.dx, &self.qd, &s.qx);
+        let x_out = add(s.x_out, &s.qx, &s.qx);
         let det = g00 * g11 - g01 * g01;
-        if !(det > 0.0) {
+        if !(g00 > 0.0 && g11 > 0.0 && det > 0.0) {
             return None;
         }
         let (a, b) = ((g11 * b0 - g01 * b1) / det, (g00 * b1 - g01 * b0) / det);
-        let rss = (s.xx - dot(qx, qx) - (a * b0 + b * b1)).max(0.0);
-        (a.is_finite() && b.is_finite() && rss.is_finite()).then_some(([a, b], rss))
+        let rss = x_out - (a * b0 + b * b1);
+        // Below zero only by rounding, on a fit that leaves nothing.
+        (a.is_finite() && b.is_finite() && rss.is_finite()).then_some(([a, b], rss.max(0.0)))
     }
 }
 
@@ -284,8 +304,7 @@ fn project(s: &Series, degree: usize, c: &[f64], d: &[f64], res: &mut Vec<f64>) 
     res.resize(s.len(), 0.0);
     let mut finite = true;
     for (r, ((&xj, row), (&cj, &dj))) in res.iter_mut().zip(s.x.iter().zip(&s.q).zip(c.iter().zip(d))) {
-        let fitted = row[0] * beta[0] + row[1] * beta[1] + row[2] * beta[2] + row[3] * beta[3];
-        *r = xj - fitted - a * cj - b * dj;
+        *r = xj - dot4(row, &beta) - a * cj - b * dj;
         finite &= r.is_finite();
     }
     finite.then_some([a, b])
@@ -299,7 +318,7 @@ fn sum_sq(r: &[f64]) -> f64 {
 fn background_rss(s: &Series, degree: usize) -> f64 {
     let mut beta = [0.0; MAX_POWERS];
     beta[..=degree].copy_from_slice(&s.qx[..=degree]);
-    s.x.iter().zip(&s.q).map(|(&xj, row)| (xj - (0..MAX_POWERS).map(|k| row[k] * beta[k]).sum::<f64>()).powi(2)).sum()
+    s.x.iter().zip(&s.q).map(|(&xj, row)| (xj - dot4(row, &beta)).powi(2)).sum()
 }
 
 /// The two columns of the candidate mode, reused by every candidate of a search.
@@ -536,9 +555,10 @@ fn resample(t: &[f64], y: &[f64], a: f64, b: f64) -> Result<(Vec<f64>, f64, bool
 }
 
 /// The residual sum of squares of the aperiodic rival: the background of `degree` plus two real
-/// exponentials, decaying or growing (as many parameters as the damped sinusoid). The grid's
-/// exponentials, their coordinates on the background and their products are computed once per
-/// rate, so a pair costs no pass over the rows.
+/// exponentials, decaying or growing, or their critically damped limit (as many parameters as
+/// the damped sinusoid). The grid's exponentials, their coordinates on the background and the
+/// products of their parts outside it are computed once per rate, so a pair costs no pass over
+/// the rows.
 fn aperiodic_rss(s: &Series, degree: usize, span: f64) -> f64 {
     let rates: Vec<f64> = [-2.0, -0.5, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0].iter().map(|r| r / span).collect();
     let (n, dt) = (s.len(), s.dt);
@@ -550,6 +570,7 @@ fn aperiodic_rss(s: &Series, degree: usize, span: f64) -> f64 {
             e
         })
         .collect();
+    // Each exponential's coordinates on the basis and its part outside it, from its residuals.
     let on_basis: Vec<[f64; MAX_POWERS]> = exps
         .iter()
         .map(|e| {
@@ -562,8 +583,13 @@ fn aperiodic_rss(s: &Series, degree: usize, span: f64) -> f64 {
             qe
         })
         .collect();
-    let with_x: Vec<f64> = exps.iter().map(|e| dot(e, &s.x)).collect();
-    let gram: Vec<Vec<f64>> = exps.iter().map(|a| exps.iter().map(|b| dot(a, b)).collect()).collect();
+    let outside: Vec<Vec<f64>> = exps
+        .iter()
+        .zip(&on_basis)
+        .map(|(e, qe)| e.iter().zip(&s.q).map(|(&ej, row)| ej - dot4(row, qe)).collect())
+        .collect();
+    let with_x: Vec<f64> = outside.iter().map(|e| dot(e, &s.x)).collect();
+    let gram: Vec<Vec<f64>> = outside.iter().map(|a| outside.iter().map(|b| dot(a, b)).collect()).collect();
     let mut best = ([0.0, 0.0], f64::INFINITY);
     for (i, &l1) in rates.iter().enumerate() {
         for (m, &l2) in rates.iter().enumerate().skip(i + 1) {
@@ -783,13 +809,13 @@ mod tests {
     }
 
     /// The columns carried from sample to sample (issue 16) stay within the rounding of their
-    /// closed forms over 400 samples, relative to the column's largest value: 1e-15 per radian or
+    /// closed forms over 403 samples (a last block of 3), relative to the column's largest value: 1e-15 per radian or
     /// e-fold of the largest argument (the closed form's own error, `ω·t` and `λ·t` rounded), plus
     /// 1e-15. Damped, undamped and growing sinusoids; distinct, growing and equal real rates
     /// (`t·e^{−μt}` at δ = 0).
     #[test]
     fn carried_columns_are_their_closed_forms() {
-        let (n, dt) = (400, 0.0175);
+        let (n, dt) = (403, 0.0175);
         let close = |got: &[f64], want: &dyn Fn(f64) -> f64, rate: f64, what: &str| {
             let want: Vec<f64> = (0..n).map(|j| want(j as f64 * dt)).collect();
             let top = want.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
@@ -831,10 +857,12 @@ mod tests {
     /// curves, flat and too short spans. Where the reference reports a mode the fast fit reports
     /// the same one, every number within 1e-6 relative (the two differ by rounding and by where
     /// each search stops, measured at most 5.4e-8 over 6 000 such fits); where it reports none,
-    /// so does the fast fit. The reason may differ where no mode is there to fit (a bare
-    /// background fits every candidate to rounding). On 6 000 fits one verdict differs: a clean
-    /// ζ = 0.7 mode at 30 /s that the rival, now reaching its critically damped limit, fits
-    /// within a factor 2.97.
+    /// so does the fast fit. The reason may differ where there is none: where a search passes
+    /// through ω = 0, rounding decides where it goes on (a bare background fits every candidate
+    /// to rounding; on a grid-forming unit's RoCoF window of the RTE suite the quadratic
+    /// background's fit now settles on a 0.98-cycle swing, ten times closer, where the reference
+    /// flattened to 0 Hz). On 6 000 fits one verdict differs: a clean ζ = 0.7 mode at 30 /s that
+    /// the rival, now reaching its critically damped limit, fits within a factor 2.97.
     #[test]
     fn the_fast_fit_finds_the_modes_of_the_fit_before_it() {
         let mut state = 0x9E37_79B9_7F4A_7C15_u64;

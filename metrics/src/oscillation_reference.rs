@@ -1,5 +1,7 @@
 //! The oscillation fit as it was before its caching (issue 16), kept verbatim as the oracle of
-//! the test that the cached fit in `oscillation.rs` gives the same bits on a set of signals.
+//! the test that the fast fit in `oscillation.rs` reports the same modes on a set of signals
+//! (the same bits until the fast fit changed its arithmetic: an orthonormal background, carried
+//! columns, the rival's critically damped limit).
 //!
 //! Test code only: nothing outside the tests calls it. What does not live here: the resampling
 //! (shared with the parent), the constants and the result types (the parent's).
