@@ -151,13 +151,15 @@ pub fn simulate_model_with(
     Ok(trace)
 }
 
-/// Bytes of column buffers a thread keeps between cases ([`recycle`]): a 10-s case at 1 ms (24
-/// columns of 10 001 samples, 1.9 MB) whole, a longer case in part. Freed and allocated again,
-/// those pages were faulted in afresh for every case of a sweep (36 000 page faults against
-/// 15 000 for 800 sweep cases; 1 620–1 730 against 1 770–1 800 cases/s on 2 threads). A sweep
-/// recycles each point's trace, a suite each case's full trace once [`thin_trace`] has taken the
-/// rows its reports draw.
-const SPARE_BYTES: usize = 2 << 20;
+/// Bytes of column buffers a thread keeps between cases ([`recycle`]): a whole trace of up to
+/// 8 MiB (a 30-s DFIM case at 1 ms is 5 MB, the 10-s two-unit station 2.8 MB), or none of it.
+/// Freed and allocated again, a trace's pages were faulted in afresh for every case whenever the
+/// allocator returned the freed top of its heap to the system, which it did or not from one run
+/// to the next: the 10-s DFIM case took 1.60 ms with 447 pages faulted per case in one run, and
+/// 0.99 ms with 27 recycled. Part of a trace kept is worse than none: what is freed above the
+/// kept buffers is what the allocator returns (the station, 35 columns against a budget that held
+/// 25 of them, ran at 1.58 ms against 1.31 ms).
+const SPARE_BYTES: usize = 8 << 20;
 
 thread_local! {
     static SPARE: std::cell::RefCell<Vec<Vec<f64>>> = const { std::cell::RefCell::new(Vec::new()) };
@@ -171,20 +173,17 @@ fn spare_column(n: usize) -> Vec<f64> {
     v
 }
 
-/// Gives a trace's buffers back to this thread's spares, up to [`SPARE_BYTES`], for the next
-/// case's simulation; call it when a trace is done with.
+/// Keeps a trace's buffers as this thread's spares for the next case's simulation, in place of
+/// any kept before, when the whole trace fits in [`SPARE_BYTES`]; else frees it. A sweep calls
+/// it after each point. A suite does not: its peak memory is a target of its own, and a worker's
+/// spares would add up to a whole trace per thread to it (the bundled suite's 31 → 38 MB with
+/// every format).
 pub fn recycle(trace: Trace) {
-    SPARE.with(|s| {
-        let mut spare = s.borrow_mut();
-        let mut held: usize = spare.iter().map(|v| v.capacity() * 8).sum();
-        for (_, col) in trace.into_columns() {
-            if held + col.capacity() * 8 > SPARE_BYTES {
-                break;
-            }
-            held += col.capacity() * 8;
-            spare.push(col);
-        }
-    });
+    let columns: Vec<Vec<f64>> = trace.into_columns().into_iter().map(|(_, col)| col).collect();
+    let bytes: usize = columns.iter().map(|c| c.capacity() * 8).sum();
+    if bytes <= SPARE_BYTES {
+        SPARE.with(|s| *s.borrow_mut() = columns);
+    }
 }
 
 /// The error of a case whose simulation failed.
@@ -465,14 +464,7 @@ pub fn thin_trace(trace: Trace, stride: usize) -> Trace {
         })
         .and_then(|t| trace.channels().iter().try_fold(t, |t, c| t.with_channel(&c.name, pick(&c.values))));
     // The rows of a valid trace make a valid trace: times still increase, values stay finite.
-    // The full trace's buffers serve this thread's next simulation ([`recycle`]).
-    match thin {
-        Ok(thin) => {
-            recycle(trace);
-            thin
-        }
-        Err(_) => trace,
-    }
+    thin.unwrap_or(trace)
 }
 
 /// The stride of `interval_s` on a trace sampled every `step_s` (1: every sample).
@@ -1056,20 +1048,23 @@ mod tests {
     }
 
     /// A recycled trace's buffers are the next simulation's columns (no allocation, no fresh
-    /// pages), up to the thread's byte budget; what is over it goes back to the allocator.
+    /// pages); a later trace's replace them; a trace over the thread's byte budget is freed
+    /// whole and leaves the spares as they were.
     #[test]
     fn a_recycled_traces_buffers_serve_the_next_columns_within_the_budget() {
         SPARE.with(|s| s.borrow_mut().clear());
+        let held = || SPARE.with(|s| s.borrow().iter().map(|v| v.capacity() * 8).sum::<usize>());
         let t = trace(1000, 2);
         let ptrs: Vec<*const f64> = [t.time_s(), t.frequency_hz(), t.power_mw()].map(<[f64]>::as_ptr).to_vec();
         recycle(t);
         let again: Vec<Vec<f64>> = (0..5).map(|_| spare_column(800)).collect();
         assert!(again.iter().all(|c| c.is_empty() && c.capacity() >= 800));
         assert!(ptrs.iter().all(|p| again.iter().any(|c| c.as_ptr() == *p)), "the buffers are reused");
-        // A trace larger than the budget: only what fits is kept.
-        recycle(trace(SPARE_BYTES / 8 / 3 + 1, 4));
-        let held: usize = SPARE.with(|s| s.borrow().iter().map(|v| v.capacity() * 8).sum());
-        assert!(held <= SPARE_BYTES && held > 0, "{held}");
+        recycle(trace(500, 1));
+        assert_eq!(held(), 4 * 500 * 8, "the spares are the last trace's");
+        // A trace larger than the budget: none of it is kept.
+        recycle(trace(SPARE_BYTES / 8 / 3 + 1, 0));
+        assert_eq!(held(), 4 * 500 * 8);
         SPARE.with(|s| s.borrow_mut().clear());
     }
 }
