@@ -60,14 +60,9 @@ fn score(c: &Case, trace: &Trace) -> inertia_metrics::CaseScore {
         .expect("bundled case scores")
 }
 
-/// Assemble, simulate and score one case: what one point of a sweep costs, its trace's buffers
-/// given back to the thread's spares as a sweep does (freed instead, every case's columns were
-/// faulted in afresh: a quarter of the fixed-speed case's time went to the kernel).
+/// Assemble, simulate and score one case: what one point of a sweep costs.
 fn run_case(c: &Case) -> inertia_metrics::CaseScore {
-    let trace = simulate(c);
-    let scores = score(c, &trace);
-    inertia_score::runner::recycle(trace);
-    scores
+    score(c, &simulate(c))
 }
 
 /// Benchmarks the simulation of one case alone (assembly and integration, no scoring).
