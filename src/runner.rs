@@ -14,7 +14,7 @@ use crate::import::{self, quality, Bases, ImportOptions};
 use crate::model::{build_case, CaseModel, ROW_HEAD};
 use crate::results::{CaseRun, InputFile, SuiteRun};
 use crate::solver::{integrate_with, Method, StepGrid};
-use inertia_metrics::compare::{compare, ReferenceComparison};
+use inertia_metrics::compare::{compare_frequencies, ReferenceComparison};
 use inertia_metrics::detect::{detect_events, DetectOptions};
 use inertia_metrics::families::{self, rte::GridFormingDeclaration, CaseContext, Family, VerdictsSection};
 use inertia_metrics::numeric::finite;
@@ -404,45 +404,103 @@ pub fn annotate_load_steps(score: &mut CaseScore, profile: &ProfileFile) {
 
 /// Every case on a load step that is not a synchronous machine, set against each synchronous
 /// machine of the same rating on the same profile (the paper's islanded experiment: the ratio of
-/// mean ΔP in MW means something only between equal ratings), in suite order. `full[i]` is the
-/// full-resolution frequency of `cases[i]` (on `profiles[i]`) where it is on a load step (the
-/// comparison is of the frequencies sample by sample, at the resolution that was scored).
-fn reference_comparisons(
-    cases: &[CaseRun],
-    full: &[Option<FullFrequency>],
-    profiles: &[&ProfileFile],
+/// mean ΔP in MW means something only between equal ratings), in suite order (by reference, then
+/// case). Computed as the cases finish, in suite order: a case's full-resolution frequency (the
+/// comparison is of the frequencies sample by sample, at the resolution that was scored) is kept
+/// only while a case that may pair with it is still to come, so a suite's memory holds its
+/// synchronous references, not every load step it ran.
+struct Comparisons {
+    /// Per case: (synchronous machine, profile id, rating): who may pair with whom.
+    keys: Vec<(bool, String, f64)>,
+    /// Per case: the last case in suite order it may pair with (0 when none).
+    last_partner: Vec<usize>,
     step_s: f64,
-) -> Vec<ReferenceComparison> {
-    let on_load_step = |c: &CaseRun| c.score.windows.first().is_some_and(|w| w.kind == WindowKind::LoadStep);
-    let pairs: Vec<(usize, usize)> = cases
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| on_load_step(c) && c.declaration.fixed_speed)
-        .flat_map(|(ri, r)| {
-            cases.iter().enumerate().filter_map(move |(ci, c)| {
-                (on_load_step(c)
-                    && !c.declaration.fixed_speed
-                    && c.score.profile == r.score.profile
-                    && c.declaration.rated_power_mw == r.declaration.rated_power_mw)
-                    .then_some((ri, ci))
-            })
-        })
-        .collect();
-    // A case on a load step kept its full frequency; its trace is built for the comparisons
-    // only, once however many pairs it is in.
-    let built: Vec<Option<Trace>> = (0..cases.len())
-        .map(|i| {
-            let paired = pairs.iter().any(|&(r, c)| r == i || c == i);
-            full[i].as_ref().filter(|_| paired).and_then(|f| f.trace(profiles[i], step_s))
-        })
-        .collect();
-    pairs
-        .iter()
-        .filter_map(|&(ri, ci)| match (&built[ri], &built[ci]) {
-            (Some(rt), Some(ct)) => Some(compare((&cases[ri].score, rt), (&cases[ci].score, ct))),
-            _ => None,
-        })
-        .collect()
+    /// The full frequency of the finished cases on a load step that a later case may pair with.
+    kept: Vec<Option<FullFrequency>>,
+    /// Each profile's step grid (the comparisons' times), laid once, by profile file.
+    grids: std::collections::HashMap<PathBuf, Vec<f64>>,
+    done: std::collections::BTreeMap<(usize, usize), ReferenceComparison>,
+}
+
+impl Comparisons {
+    fn new(pending: &[PendingCase<'_>], step_s: f64) -> Self {
+        let keys = pending.iter().map(|c| (c.decl.fixed_speed, c.profile.id.clone(), c.decl.rated_power_mw)).collect();
+        Self::from_keys(keys, step_s)
+    }
+
+    fn from_keys(keys: Vec<(bool, String, f64)>, step_s: f64) -> Self {
+        let last_partner =
+            (0..keys.len()).map(|k| (0..keys.len()).rev().find(|&m| Self::pair(&keys, k, m)).unwrap_or(0)).collect();
+        Self {
+            kept: Vec::with_capacity(keys.len()),
+            keys,
+            last_partner,
+            step_s,
+            grids: std::collections::HashMap::new(),
+            done: std::collections::BTreeMap::new(),
+        }
+    }
+
+    /// Whether cases `i` and `j` pair (when both are on a load step).
+    fn pair(keys: &[(bool, String, f64)], i: usize, j: usize) -> bool {
+        let (a, b) = (&keys[i], &keys[j]);
+        a.0 != b.0 && a.1 == b.1 && a.2 == b.2
+    }
+
+    /// The case `cases[i]` (the next in suite order) has finished with `full` (its frequency, when
+    /// on a load step): it is compared with every kept case it pairs with, and what no later case
+    /// pairs with is let go.
+    fn finished(&mut self, cases: &[CaseRun], pending: &[PendingCase<'_>], full: Option<FullFrequency>) {
+        let i = self.kept.len();
+        if let Some(fi) = &full {
+            for j in 0..i {
+                if self.kept[j].is_none() || !Self::pair(&self.keys, i, j) {
+                    continue;
+                }
+                let (r, c) = if self.keys[j].0 { (j, i) } else { (i, j) };
+                for k in [r, c] {
+                    let p = &pending[k].profile;
+                    self.grids.entry(pending[k].profile_path.clone()).or_insert_with(|| {
+                        StepGrid::new(p.start_s(), p.end_s(), self.step_s, &p.breakpoints()).into_times()
+                    });
+                }
+                let (tr, tc) = (&self.grids[&pending[r].profile_path], &self.grids[&pending[c].profile_path]);
+                let (fr, fc) = match &self.kept[j] {
+                    Some(fj) if r == j => (fj, fi),
+                    Some(fj) => (fi, fj),
+                    None => continue,
+                };
+                // A grid that is not the one the case ran on (cannot happen: the same profile and
+                // step) leaves the pair out rather than compare misaligned samples.
+                if tr.len() == fr.frequency_hz.len() && tc.len() == fc.frequency_hz.len() && !tr.is_empty() {
+                    let comparison = compare_frequencies(
+                        (&cases[r].score, tr, &fr.frequency_hz),
+                        (&cases[c].score, tc, &fc.frequency_hz),
+                    );
+                    self.done.insert((r, c), comparison);
+                }
+            }
+        }
+        self.keep_or_release(full);
+    }
+
+    /// Keeps the next case's frequency if a later case may pair with it, and lets go of every
+    /// kept one no case after this one pairs with.
+    fn keep_or_release(&mut self, full: Option<FullFrequency>) {
+        let i = self.kept.len();
+        let last = &self.last_partner;
+        self.kept.push(full.filter(|_| last[i] > i));
+        for (j, kept) in self.kept.iter_mut().enumerate().take(i) {
+            if last[j] <= i {
+                *kept = None;
+            }
+        }
+    }
+
+    /// The comparisons, by reference then case in suite order.
+    fn into_comparisons(self) -> Vec<ReferenceComparison> {
+        self.done.into_values().collect()
+    }
 }
 
 /// Every `stride`-th sample of a trace, and the last: the rows trace.csv writes and the plots
@@ -510,20 +568,10 @@ struct Finished {
 }
 
 /// The full-resolution frequency of a case on a load step, for the comparisons: the samples on
-/// the case's step grid, which is laid again from the profile when it is needed.
+/// the case's step grid, which is laid again from the profile when it is needed
+/// ([`Comparisons`]).
 struct FullFrequency {
     frequency_hz: Vec<f64>,
-}
-
-impl FullFrequency {
-    /// As a trace for `compare`, which reads the time and the frequency only (the power column
-    /// is zeros): the times are the step grid the case was integrated on.
-    fn trace(&self, profile: &ProfileFile, step_s: f64) -> Option<Trace> {
-        let grid = StepGrid::new(profile.start_s(), profile.end_s(), step_s, &profile.breakpoints());
-        let n = self.frequency_hz.len();
-        (grid.len() == n).then_some(())?;
-        Trace::new(grid.times().to_vec(), self.frequency_hz.clone(), vec![0.0; n]).ok()
-    }
 }
 
 /// Assembles, simulates and scores one case, then keeps only what `keep` asks for.
@@ -676,7 +724,7 @@ fn run_cases(suite_path: &Path, keep: Keep, mut report: Option<&mut CaseReport<'
         cases: Vec::with_capacity(pending.len()),
         inputs,
     };
-    let mut full: Vec<Option<FullFrequency>> = Vec::with_capacity(pending.len());
+    let mut comparisons = Comparisons::new(&pending, suite.solver.step_s);
     // Without a report to hand the cases to, every case at once; with one, batch by batch.
     let batch = if report.is_some() { BATCH_PER_THREAD * rayon::current_num_threads() } else { pending.len() };
     for chunk in pending.chunks(batch.max(1)) {
@@ -688,7 +736,7 @@ fn run_cases(suite_path: &Path, keep: Keep, mut report: Option<&mut CaseReport<'
                 case.trace = thin_trace(case.trace, usize::MAX);
             }
             run.cases.push(case);
-            full.push(f);
+            comparisons.finished(&run.cases, &pending, f);
         }
     }
     if let Some(e) = load_error {
@@ -696,12 +744,7 @@ fn run_cases(suite_path: &Path, keep: Keep, mut report: Option<&mut CaseReport<'
     }
     run.scorecard.pass = run.cases.iter().all(|c| c.score.pass);
     run.scorecard.cases = run.cases.iter().map(|c| c.score.clone()).collect();
-    run.scorecard.comparisons = reference_comparisons(
-        &run.cases,
-        &full,
-        &pending.iter().map(|c| &c.profile).collect::<Vec<_>>(),
-        suite.solver.step_s,
-    );
+    run.scorecard.comparisons = comparisons.into_comparisons();
     Ok(run)
 }
 
@@ -1045,6 +1088,33 @@ mod tests {
         let col = |k: f64| (0..n).map(|i| k + i as f64).collect::<Vec<_>>();
         let t = Trace::new(col(0.0), col(50.0), col(1.0)).unwrap();
         (0..channels).fold(t, |t, c| t.with_channel(&format!("c{c}"), col(2.0)).unwrap())
+    }
+
+    /// The comparisons keep a load step's frequency only while a case that may pair with it is
+    /// still to come: a synchronous reference until its profile's last variable-speed case of its
+    /// rating, a variable-speed case until its last reference; a case no one pairs with (another
+    /// rating, another profile), never.
+    #[test]
+    fn a_load_steps_frequency_is_kept_only_while_a_partner_is_still_to_come() {
+        let key = |sync: bool, profile: &str, mw: f64| (sync, profile.to_owned(), mw);
+        let keys = vec![
+            key(true, "plus20", 400.0),   // 0: reference
+            key(false, "plus20", 400.0),  // 1: pairs with 0 and 4
+            key(false, "plus20", 200.0),  // 2: another rating, no partner
+            key(false, "minus20", 400.0), // 3: another profile, no partner
+            key(true, "plus20", 400.0),   // 4: a second reference, pairs with 1 and 5
+            key(false, "plus20", 400.0),  // 5: pairs with 0 and 4
+        ];
+        let mut c = Comparisons::from_keys(keys, 1e-3);
+        let full = || Some(FullFrequency { frequency_hz: vec![50.0; 3] });
+        let mut held = Vec::new();
+        for _ in 0..6 {
+            c.keep_or_release(full());
+            held.push(c.kept.iter().enumerate().filter(|(_, k)| k.is_some()).map(|(i, _)| i).collect::<Vec<_>>());
+        }
+        // Case 1 goes once its last partner, 4, has been compared with it; 0 and 4 with 5.
+        let expected: [&[usize]; 6] = [&[0], &[0, 1], &[0, 1], &[0, 1], &[0, 4], &[]];
+        assert_eq!(held, expected.map(<[usize]>::to_vec).to_vec());
     }
 
     /// A recycled trace's buffers are the next simulation's columns (no allocation, no fresh

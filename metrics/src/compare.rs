@@ -25,17 +25,28 @@ pub struct ReferenceComparison {
 pub fn compare(reference: (&CaseScore, &Trace), case: (&CaseScore, &Trace)) -> ReferenceComparison {
     let (rs, rt) = reference;
     let (cs, ct) = case;
+    compare_frequencies((rs, rt.time_s(), rt.frequency_hz()), (cs, ct.time_s(), ct.frequency_hz()))
+}
+
+/// [`compare`] on each case's times and frequencies (non-empty, the times increasing), without
+/// a trace built around them.
+pub fn compare_frequencies(
+    reference: (&CaseScore, &[f64], &[f64]),
+    case: (&CaseScore, &[f64], &[f64]),
+) -> ReferenceComparison {
+    let (rs, rt, rf) = reference;
+    let (cs, ct, cf) = case;
     let mean = |c: &CaseScore| c.windows.first().and_then(|w| w.mean_dp_mw);
     let ratio = match (mean(cs), mean(rs)) {
         (Some(a), Some(b)) if b.abs() > 0.0 => finite(a / b + 0.0),
         _ => None,
     };
     let (mut max, mut sum, mut n) = (None::<f64>, 0.0, 0usize);
-    if let Some(w) = cs.windows.first() {
-        let end = ct.span_s().1.min(rt.span_s().1);
-        let mut reference = Interpolator::new(rt.time_s(), rt.frequency_hz());
-        for i in sample_range(ct.time_s(), w.start_s, end, true) {
-            let d = (ct.frequency_hz()[i] - reference.at(ct.time_s()[i])).abs();
+    if let (Some(w), Some(&c_end), Some(&r_end)) = (cs.windows.first(), ct.last(), rt.last()) {
+        let end = c_end.min(r_end);
+        let mut reference = Interpolator::new(rt, rf);
+        for i in sample_range(ct, w.start_s, end, true) {
+            let d = (cf[i] - reference.at(ct[i])).abs();
             max = Some(max.map_or(d, |m| m.max(d)));
             sum += d * d;
             n += 1;

@@ -146,6 +146,45 @@ fn papers_conclusion_kd8_matches_the_synchronous_machine_on_both_steps() {
     assert!(rel(up, down) < 0.005, "{up} vs {down}");
 }
 
+/// The comparisons are made as cases finish, each load step's frequency let go once no later
+/// case pairs with it: with the synchronous reference listed after the variable-speed unit (kept
+/// until its reference comes) they are the same rows, with the same numbers, in the same order
+/// (by reference), as with it first.
+#[test]
+fn comparisons_do_not_depend_on_which_case_the_suite_lists_first() {
+    let tmp = Files::new();
+    let b = |rel: &str| bundled(rel).display().to_string();
+    let case = |unit: &str| {
+        format!(
+            "[[case]]\nunit = {:?}\nprofiles = [{:?}, {:?}]\n",
+            b(unit),
+            b("profiles/island-load-plus20.toml"),
+            b("profiles/rocof-1hz-1s.toml")
+        )
+    };
+    let (sm, kd8, kd4) = (
+        case("units/frades2-fixed-speed.toml"),
+        case("units/frades2-dfim-kd8.toml"),
+        case("units/frades2-dfim-kd4.toml"),
+    );
+    let head = "id = \"order\"\ntitle = \"t\"\n";
+    let run = |name: &str, cases: &[&str]| {
+        let suite = tmp.write(name, &format!("{head}{}", cases.concat()));
+        inertia_score::runner::run_suite(&suite).unwrap().scorecard.comparisons
+    };
+    let first = run("first.toml", &[&sm, &kd8, &kd4]);
+    let between = run("between.toml", &[&kd8, &sm, &kd4]);
+    let last = run("last.toml", &[&kd8, &kd4, &sm]);
+    assert_eq!(first.len(), 2, "both DFIM units against the machine on the load step, not on the ramp: {first:?}");
+    assert_eq!(
+        first.iter().map(|r| r.case.as_str()).collect::<Vec<_>>(),
+        ["frades2-dfim-kd8/island-load-plus20", "frades2-dfim-kd4/island-load-plus20"]
+    );
+    // Listed later, the machine still leads each row; the rows follow the cases' suite order.
+    assert_eq!(between, first);
+    assert_eq!(last, first);
+}
+
 #[test]
 fn score_with_a_load_step_profile_gives_the_share_of_the_step_as_run_does() {
     // Regression: `score --profile` used the profile's windows but not its step size, so
