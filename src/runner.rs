@@ -405,38 +405,41 @@ pub fn annotate_load_steps(score: &mut CaseScore, profile: &ProfileFile) {
 /// Every case on a load step that is not a synchronous machine, set against each synchronous
 /// machine of the same rating on the same profile (the paper's islanded experiment: the ratio of
 /// mean ΔP in MW means something only between equal ratings), in suite order (by reference, then
-/// case). Computed as the cases finish, in suite order: a case's full-resolution frequency (the
-/// comparison is of the frequencies sample by sample, at the resolution that was scored) is kept
-/// only while a case that may pair with it is still to come, so a suite's memory holds its
-/// synchronous references, not every load step it ran.
+/// case). The comparison is of the frequencies sample by sample, at the resolution that was
+/// scored. The references (the synchronous machines' cases that some case pairs with) run before
+/// the suite's other cases; each other case is compared with them as soon as it is scored, by its
+/// worker, and keeps no frequency. So a suite's memory holds its references' frequencies, not
+/// every load step it ran, whatever order it lists them in.
 struct Comparisons {
     /// Per case: (synchronous machine, profile id, rating): who may pair with whom.
     keys: Vec<(bool, String, f64)>,
-    /// Per case: the last case in suite order it may pair with (0 when none).
-    last_partner: Vec<usize>,
-    step_s: f64,
-    /// The full frequency of the finished cases on a load step that a later case may pair with.
-    kept: Vec<Option<FullFrequency>>,
-    /// Each profile's step grid (the comparisons' times), laid once, by profile file.
-    grids: std::collections::HashMap<PathBuf, Vec<f64>>,
+    /// Per case: the last case in suite order it may pair with, if any.
+    last_partner: Vec<Option<usize>>,
+    /// The references run so far, by case index; each let go once its last partner is scored.
+    references: Vec<Option<Reference>>,
     done: std::collections::BTreeMap<(usize, usize), ReferenceComparison>,
 }
 
+/// What the comparisons read of a reference's case: its score and its full-resolution trace's
+/// times and frequency.
+struct Reference {
+    score: CaseScore,
+    time_s: Vec<f64>,
+    frequency_hz: Vec<f64>,
+}
+
 impl Comparisons {
-    fn new(pending: &[PendingCase<'_>], step_s: f64) -> Self {
+    fn new(pending: &[PendingCase<'_>]) -> Self {
         let keys = pending.iter().map(|c| (c.decl.fixed_speed, c.profile.id.clone(), c.decl.rated_power_mw)).collect();
-        Self::from_keys(keys, step_s)
+        Self::from_keys(keys)
     }
 
-    fn from_keys(keys: Vec<(bool, String, f64)>, step_s: f64) -> Self {
-        let last_partner =
-            (0..keys.len()).map(|k| (0..keys.len()).rev().find(|&m| Self::pair(&keys, k, m)).unwrap_or(0)).collect();
+    fn from_keys(keys: Vec<(bool, String, f64)>) -> Self {
+        let last_partner = (0..keys.len()).map(|k| (0..keys.len()).rev().find(|&m| Self::pair(&keys, k, m))).collect();
         Self {
-            kept: Vec::with_capacity(keys.len()),
+            references: (0..keys.len()).map(|_| None).collect(),
             keys,
             last_partner,
-            step_s,
-            grids: std::collections::HashMap::new(),
             done: std::collections::BTreeMap::new(),
         }
     }
@@ -447,52 +450,46 @@ impl Comparisons {
         a.0 != b.0 && a.1 == b.1 && a.2 == b.2
     }
 
-    /// The case `cases[i]` (the next in suite order) has finished with `full` (its frequency, when
-    /// on a load step): it is compared with every kept case it pairs with, and what no later case
-    /// pairs with is let go.
-    fn finished(&mut self, cases: &[CaseRun], pending: &[PendingCase<'_>], full: Option<FullFrequency>) {
-        let i = self.kept.len();
-        if let Some(fi) = &full {
-            for j in 0..i {
-                if self.kept[j].is_none() || !Self::pair(&self.keys, i, j) {
-                    continue;
-                }
-                let (r, c) = if self.keys[j].0 { (j, i) } else { (i, j) };
-                for k in [r, c] {
-                    let p = &pending[k].profile;
-                    self.grids.entry(pending[k].profile_path.clone()).or_insert_with(|| {
-                        StepGrid::new(p.start_s(), p.end_s(), self.step_s, &p.breakpoints()).into_times()
-                    });
-                }
-                let (tr, tc) = (&self.grids[&pending[r].profile_path], &self.grids[&pending[c].profile_path]);
-                let (fr, fc) = match &self.kept[j] {
-                    Some(fj) if r == j => (fj, fi),
-                    Some(fj) => (fi, fj),
-                    None => continue,
-                };
-                // A grid that is not the one the case ran on (cannot happen: the same profile and
-                // step) leaves the pair out rather than compare misaligned samples.
-                if tr.len() == fr.frequency_hz.len() && tc.len() == fc.frequency_hz.len() && !tr.is_empty() {
-                    let comparison = compare_frequencies(
-                        (&cases[r].score, tr, &fr.frequency_hz),
-                        (&cases[c].score, tc, &fc.frequency_hz),
-                    );
-                    self.done.insert((r, c), comparison);
-                }
-            }
-        }
-        self.keep_or_release(full);
+    /// Whether case `i` is a reference: a synchronous machine some case pairs with.
+    fn is_reference(&self, i: usize) -> bool {
+        self.keys[i].0 && self.last_partner[i].is_some()
     }
 
-    /// Keeps the next case's frequency if a later case may pair with it, and lets go of every
-    /// kept one no case after this one pairs with.
-    fn keep_or_release(&mut self, full: Option<FullFrequency>) {
-        let i = self.kept.len();
-        let last = &self.last_partner;
-        self.kept.push(full.filter(|_| last[i] > i));
-        for (j, kept) in self.kept.iter_mut().enumerate().take(i) {
-            if last[j] <= i {
-                *kept = None;
+    /// Keeps reference `i`'s case (on a load step) for its partners.
+    fn add_reference(&mut self, i: usize, reference: Reference) {
+        self.references[i] = Some(reference);
+    }
+
+    /// Case `i`, scored on `trace` (on a load step), against every reference it pairs with: the
+    /// rows, keyed by (reference, case).
+    fn against_references(
+        &self,
+        i: usize,
+        score: &CaseScore,
+        trace: &Trace,
+    ) -> Vec<((usize, usize), ReferenceComparison)> {
+        self.references
+            .iter()
+            .enumerate()
+            .filter(|&(r, _)| Self::pair(&self.keys, r, i))
+            .filter_map(|(r, reference)| reference.as_ref().map(|f| (r, f)))
+            .map(|(r, f)| {
+                let row = compare_frequencies(
+                    (&f.score, &f.time_s, &f.frequency_hz),
+                    (score, trace.time_s(), trace.frequency_hz()),
+                );
+                ((r, i), row)
+            })
+            .collect()
+    }
+
+    /// Case `i` has been handed on in suite order with its rows: every reference whose last
+    /// partner it was is let go.
+    fn finished(&mut self, i: usize, rows: Vec<((usize, usize), ReferenceComparison)>) {
+        self.done.extend(rows);
+        for (r, reference) in self.references.iter_mut().enumerate() {
+            if reference.is_some() && self.last_partner[r].is_none_or(|last| last <= i) {
+                *reference = None;
             }
         }
     }
@@ -560,22 +557,23 @@ struct PendingCase<'a> {
     profile_path: PathBuf,
 }
 
-/// A case run and scored, its trace thinned to what the reports draw, and the full trace kept
-/// only where a comparison needs it (a load step).
+/// A case run and scored, its trace thinned to what the reports draw, and its comparison rows
+/// (a reference's: none, its partners make them).
 struct Finished {
     run: CaseRun,
-    full: Option<FullFrequency>,
+    rows: Vec<((usize, usize), ReferenceComparison)>,
+    reference: Option<Reference>,
 }
 
-/// The full-resolution frequency of a case on a load step, for the comparisons: the samples on
-/// the case's step grid, which is laid again from the profile when it is needed
-/// ([`Comparisons`]).
-struct FullFrequency {
-    frequency_hz: Vec<f64>,
-}
-
-/// Assembles, simulates and scores one case, then keeps only what `keep` asks for.
-fn run_case(c: &PendingCase<'_>, suite: &SuiteFile, suite_path: &Path, keep: Keep) -> Result<Finished> {
+/// Assembles, simulates and scores case `i`, compares it with the references it pairs with (a
+/// reference returns what its partners will read instead), then keeps only what `keep` asks for.
+fn run_case(
+    (i, c): (usize, &PendingCase<'_>),
+    suite: &SuiteFile,
+    suite_path: &Path,
+    keep: Keep,
+    comparisons: &Comparisons,
+) -> Result<Finished> {
     let step_s = suite.solver.step_s;
     let mut model =
         build_case(c.unit, &c.profile, step_s).map_err(|p| case_error(c.unit_path, &c.profile_path, suite_path, p))?;
@@ -592,7 +590,12 @@ fn run_case(c: &PendingCase<'_>, suite: &SuiteFile, suite_path: &Path, keep: Kee
     score.notes = c.unit.defaults_used();
     apply_family(suite.verdicts.family, &suite.verdicts, &mut score, &trace, c.decl, c.unit, Some(&c.profile));
     let on_load_step = score.windows.first().is_some_and(|w| w.kind == WindowKind::LoadStep);
-    let full = on_load_step.then(|| FullFrequency { frequency_hz: trace.frequency_hz().to_vec() });
+    let rows = if on_load_step { comparisons.against_references(i, &score, &trace) } else { Vec::new() };
+    let reference = (on_load_step && comparisons.is_reference(i)).then(|| Reference {
+        score: score.clone(),
+        time_s: trace.time_s().to_vec(),
+        frequency_hz: trace.frequency_hz().to_vec(),
+    });
     let stride = match keep {
         Keep::Reports => stride(suite.report.trace_interval_s, step_s),
         Keep::Scores => usize::MAX,
@@ -610,7 +613,8 @@ fn run_case(c: &PendingCase<'_>, suite: &SuiteFile, suite_path: &Path, keep: Kee
             trace_path: None,
             natural_frequency_hz: model.natural_frequency_hz(),
         },
-        full,
+        rows,
+        reference,
     })
 }
 
@@ -706,8 +710,41 @@ fn run_cases(suite_path: &Path, keep: Keep, mut report: Option<&mut CaseReport<'
             });
         }
     }
-    // The run so far: everything but the cases is known once the files are loaded.
-    let mut run = SuiteRun {
+    let mut run = run_so_far(&suite, suite_path, inputs, pending.len());
+    let mut comparisons = Comparisons::new(&pending);
+    let indexed: Vec<(usize, &PendingCase<'_>)> = pending.iter().enumerate().collect();
+    let mut early = run_references(&indexed, &mut comparisons, &suite, suite_path, keep);
+    // Without a report to hand the cases to, every case at once; with one, batch by batch.
+    let batch = if report.is_some() { BATCH_PER_THREAD * rayon::current_num_threads() } else { pending.len() };
+    for chunk in indexed.chunks(batch.max(1)) {
+        let ready: Vec<(usize, Option<Result<Finished>>)> = chunk.iter().map(|&(i, _)| (i, early[i].take())).collect();
+        let done: Vec<(usize, Result<Finished>)> = chunk
+            .par_iter()
+            .zip(ready)
+            .map(|(&ic, (i, ready))| (i, ready.unwrap_or_else(|| run_case(ic, &suite, suite_path, keep, &comparisons))))
+            .collect();
+        for (i, d) in done {
+            let Finished { run: mut case, rows, .. } = d?;
+            if let Some(report) = report.as_mut() {
+                report(&run, &case)?;
+                case.trace = thin_trace(case.trace, usize::MAX);
+            }
+            run.cases.push(case);
+            comparisons.finished(i, rows);
+        }
+    }
+    if let Some(e) = load_error {
+        return Err(e);
+    }
+    run.scorecard.pass = run.cases.iter().all(|c| c.score.pass);
+    run.scorecard.cases = run.cases.iter().map(|c| c.score.clone()).collect();
+    run.scorecard.comparisons = comparisons.into_comparisons();
+    Ok(run)
+}
+
+/// The run so far: everything but the cases is known once the files are loaded.
+fn run_so_far(suite: &SuiteFile, suite_path: &Path, inputs: Vec<InputFile>, cases: usize) -> SuiteRun {
+    SuiteRun {
         id: suite.id.clone(),
         title: suite.title.clone(),
         suite_path: Some(suite_path.to_owned()),
@@ -721,31 +758,37 @@ fn run_cases(suite_path: &Path, keep: Keep, mut report: Option<&mut CaseReport<'
             cases: Vec::new(),
             comparisons: Vec::new(),
         },
-        cases: Vec::with_capacity(pending.len()),
+        cases: Vec::with_capacity(cases),
         inputs,
-    };
-    let mut comparisons = Comparisons::new(&pending, suite.solver.step_s);
-    // Without a report to hand the cases to, every case at once; with one, batch by batch.
-    let batch = if report.is_some() { BATCH_PER_THREAD * rayon::current_num_threads() } else { pending.len() };
-    for chunk in pending.chunks(batch.max(1)) {
-        let done: Vec<Result<Finished>> = chunk.par_iter().map(|c| run_case(c, &suite, suite_path, keep)).collect();
-        for d in done {
-            let Finished { run: mut case, full: f } = d?;
-            if let Some(report) = report.as_mut() {
-                report(&run, &case)?;
-                case.trace = thin_trace(case.trace, usize::MAX);
+    }
+}
+
+/// Runs the comparisons' references before the suite's other cases, in parallel, and keeps what
+/// their partners read: each case's result (an error too) waits, by index, for its turn in suite
+/// order.
+fn run_references(
+    indexed: &[(usize, &PendingCase<'_>)],
+    comparisons: &mut Comparisons,
+    suite: &SuiteFile,
+    suite_path: &Path,
+    keep: Keep,
+) -> Vec<Option<Result<Finished>>> {
+    use rayon::prelude::*;
+    let firsts: Vec<(usize, &PendingCase<'_>)> =
+        indexed.iter().copied().filter(|&(i, _)| comparisons.is_reference(i)).collect();
+    let shared = &*comparisons;
+    let ran: Vec<(usize, Result<Finished>)> =
+        firsts.par_iter().map(|&ic| (ic.0, run_case(ic, suite, suite_path, keep, shared))).collect();
+    let mut early: Vec<Option<Result<Finished>>> = (0..indexed.len()).map(|_| None).collect();
+    for (i, mut r) in ran {
+        if let Ok(f) = &mut r {
+            if let Some(reference) = f.reference.take() {
+                comparisons.add_reference(i, reference);
             }
-            run.cases.push(case);
-            comparisons.finished(&run.cases, &pending, f);
         }
+        early[i] = Some(r);
     }
-    if let Some(e) = load_error {
-        return Err(e);
-    }
-    run.scorecard.pass = run.cases.iter().all(|c| c.score.pass);
-    run.scorecard.cases = run.cases.iter().map(|c| c.score.clone()).collect();
-    run.scorecard.comparisons = comparisons.into_comparisons();
-    Ok(run)
+    early
 }
 
 /// What `score` needs: a recording, the unit it is of, and how to read and window it. Neutral
@@ -1090,30 +1133,34 @@ mod tests {
         (0..channels).fold(t, |t, c| t.with_channel(&format!("c{c}"), col(2.0)).unwrap())
     }
 
-    /// The comparisons keep a load step's frequency only while a case that may pair with it is
-    /// still to come: a synchronous reference until its profile's last variable-speed case of its
-    /// rating, a variable-speed case until its last reference; a case no one pairs with (another
-    /// rating, another profile), never.
+    /// A reference (a synchronous machine some case pairs with) is kept until its last partner in
+    /// suite order has been handed on, wherever it is listed; a synchronous machine no case pairs
+    /// with (another rating, another profile) is no reference.
     #[test]
-    fn a_load_steps_frequency_is_kept_only_while_a_partner_is_still_to_come() {
+    fn a_reference_is_kept_until_its_last_partner_is_scored() {
         let key = |sync: bool, profile: &str, mw: f64| (sync, profile.to_owned(), mw);
         let keys = vec![
-            key(true, "plus20", 400.0),   // 0: reference
-            key(false, "plus20", 400.0),  // 1: pairs with 0 and 4
-            key(false, "plus20", 200.0),  // 2: another rating, no partner
-            key(false, "minus20", 400.0), // 3: another profile, no partner
-            key(true, "plus20", 400.0),   // 4: a second reference, pairs with 1 and 5
-            key(false, "plus20", 400.0),  // 5: pairs with 0 and 4
+            key(false, "plus20", 400.0), // 0: pairs with 2 and 4
+            key(true, "plus20", 200.0),  // 1: another rating, no partner
+            key(true, "plus20", 400.0),  // 2: a reference of 0 and 3
+            key(false, "plus20", 400.0), // 3: pairs with 2 and 4
+            key(true, "plus20", 400.0),  // 4: a reference of 0 and 3, listed after them
+            key(true, "minus20", 400.0), // 5: another profile, no partner
         ];
-        let mut c = Comparisons::from_keys(keys, 1e-3);
-        let full = || Some(FullFrequency { frequency_hz: vec![50.0; 3] });
-        let mut held = Vec::new();
-        for _ in 0..6 {
-            c.keep_or_release(full());
-            held.push(c.kept.iter().enumerate().filter(|(_, k)| k.is_some()).map(|(i, _)| i).collect::<Vec<_>>());
+        let mut c = Comparisons::from_keys(keys);
+        let refs: Vec<usize> = (0..6).filter(|&i| c.is_reference(i)).collect();
+        assert_eq!(refs, [2, 4]);
+        let reference =
+            || Reference { score: CaseScore::default(), time_s: vec![0.0, 1.0], frequency_hz: vec![50.0; 2] };
+        for &r in &refs {
+            c.add_reference(r, reference());
         }
-        // Case 1 goes once its last partner, 4, has been compared with it; 0 and 4 with 5.
-        let expected: [&[usize]; 6] = [&[0], &[0, 1], &[0, 1], &[0, 1], &[0, 4], &[]];
+        let mut held = Vec::new();
+        for i in 0..6 {
+            c.finished(i, Vec::new());
+            held.push(c.references.iter().enumerate().filter(|(_, k)| k.is_some()).map(|(i, _)| i).collect::<Vec<_>>());
+        }
+        let expected: [&[usize]; 6] = [&[2, 4], &[2, 4], &[2, 4], &[], &[], &[]];
         assert_eq!(held, expected.map(<[usize]>::to_vec).to_vec());
     }
 

@@ -354,11 +354,6 @@ impl StepGrid {
         self.times.len()
     }
 
-    /// The grid's times, given up.
-    pub fn into_times(self) -> Vec<f64> {
-        self.times
-    }
-
     pub fn is_empty(&self) -> bool {
         self.times.is_empty()
     }

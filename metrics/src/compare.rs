@@ -28,14 +28,16 @@ pub fn compare(reference: (&CaseScore, &Trace), case: (&CaseScore, &Trace)) -> R
     compare_frequencies((rs, rt.time_s(), rt.frequency_hz()), (cs, ct.time_s(), ct.frequency_hz()))
 }
 
-/// [`compare`] on each case's times and frequencies (non-empty, the times increasing), without
-/// a trace built around them.
+/// [`compare`] on each case's times and frequencies (the times increasing; a longer column is
+/// read as long as the other), without a trace built around them.
 pub fn compare_frequencies(
     reference: (&CaseScore, &[f64], &[f64]),
     case: (&CaseScore, &[f64], &[f64]),
 ) -> ReferenceComparison {
     let (rs, rt, rf) = reference;
     let (cs, ct, cf) = case;
+    let (rn, cn) = (rt.len().min(rf.len()), ct.len().min(cf.len()));
+    let (rt, rf, ct, cf) = (&rt[..rn], &rf[..rn], &ct[..cn], &cf[..cn]);
     let mean = |c: &CaseScore| c.windows.first().and_then(|w| w.mean_dp_mw);
     let ratio = match (mean(cs), mean(rs)) {
         (Some(a), Some(b)) if b.abs() > 0.0 => finite(a / b + 0.0),

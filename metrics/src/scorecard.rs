@@ -29,7 +29,7 @@ pub struct Scorecard {
 }
 
 /// One unit × profile.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CaseScore {
     pub id: String,
     pub unit: String,

@@ -183,6 +183,38 @@ fn comparisons_do_not_depend_on_which_case_the_suite_lists_first() {
     // Listed later, the machine still leads each row; the rows follow the cases' suite order.
     assert_eq!(between, first);
     assert_eq!(last, first);
+    // Two machines of the rating, both listed after the units: the rows go by machine in suite
+    // order, then by unit, with the numbers of the machines listed first.
+    let twin = tmp.write(
+        "sm2.toml",
+        &std::fs::read_to_string(bundled("units/frades2-fixed-speed.toml")).unwrap().replacen(
+            "id = \"frades2-fixed-speed\"",
+            "id = \"sm2\"",
+            1,
+        ),
+    );
+    let sm2 = format!(
+        "[[case]]\nunit = {:?}\nprofiles = [{:?}]\n",
+        twin.display().to_string(),
+        b("profiles/island-load-plus20.toml")
+    );
+    let after = run("after.toml", &[&kd8, &kd4, &sm2, &sm]);
+    let ids = |rows: &[inertia_metrics::compare::ReferenceComparison]| {
+        rows.iter().map(|r| format!("{} | {}", r.reference, r.case)).collect::<Vec<_>>()
+    };
+    assert_eq!(
+        ids(&after),
+        [
+            "sm2/island-load-plus20 | frades2-dfim-kd8/island-load-plus20",
+            "sm2/island-load-plus20 | frades2-dfim-kd4/island-load-plus20",
+            "frades2-fixed-speed/island-load-plus20 | frades2-dfim-kd8/island-load-plus20",
+            "frades2-fixed-speed/island-load-plus20 | frades2-dfim-kd4/island-load-plus20",
+        ]
+    );
+    let before = run("before.toml", &[&sm, &sm2, &kd8, &kd4]);
+    assert_eq!(ids(&before)[..2], ids(&first)[..], "the machine listed first leads");
+    assert_eq!(after[2..], first[..], "the same numbers whoever is listed first");
+    assert_eq!(after[..2], before[2..]);
 }
 
 #[test]
