@@ -435,7 +435,16 @@ impl Comparisons {
     }
 
     fn from_keys(keys: Vec<(bool, String, f64)>) -> Self {
-        let last_partner = (0..keys.len()).map(|k| (0..keys.len()).rev().find(|&m| Self::pair(&keys, k, m))).collect();
+        // The last case of each (synchronous, profile, rating): a case's last partner is that of
+        // the other kind on its profile and rating.
+        let mut last = std::collections::HashMap::new();
+        for (m, (sync, profile, mw)) in keys.iter().enumerate() {
+            last.insert((*sync, profile.as_str(), mw.to_bits()), m);
+        }
+        let last_partner = keys
+            .iter()
+            .map(|(sync, profile, mw)| last.get(&(!sync, profile.as_str(), mw.to_bits())).copied())
+            .collect();
         Self {
             references: (0..keys.len()).map(|_| None).collect(),
             keys,
