@@ -21,6 +21,8 @@
 //! every `.NAME.partial-PID` and `.NAME.old-PID` whose process is gone and whose contents are
 //! provably the tool's (a manifest that verifies, or the legacy names), and restores an
 //! `.NAME.old-PID` report when the target itself is missing (a kill between the two renames).
+//! The tool removes its folders manifest last, so a run killed while removing one leaves a
+//! folder the next run still knows.
 //!
 //! **Single files** (`simulate --out`, `check --junit/--markdown`): a regular file or a new path
 //! is written to `.NAME.tmp-PID` and renamed over it (keeping the old file's permissions); a FIFO
@@ -486,7 +488,7 @@ fn clean_stale_folders(target: &Path, legacy_marker: &str) -> Vec<PathBuf> {
             done.push(path);
             continue;
         }
-        if fs::remove_dir_all(&path).is_ok() {
+        if remove_tool_folder(&path, legacy_marker).is_ok() {
             done.push(path);
         }
     }
@@ -507,6 +509,41 @@ fn unborn(dir: &Path, pid: u32) -> bool {
         (Some(Ok((name, Ok(kind)))), None) => kind.is_file() && Path::new(&name) == temp.as_path(),
         _ => false,
     }
+}
+
+/// The order in which [`remove_tool_folder`] removes a folder's entries: its sub-folders, its
+/// other files, then the legacy `marker`, then the manifest. A run killed part way leaves a folder
+/// that still carries its manifest (or marker) while anything else is left, so the next run
+/// still knows it for the tool's and removes the rest. Removed in directory order (a hash order
+/// on most file systems), the manifest and the marker could go before the rest and leave a folder
+/// of anonymous files that no run would touch.
+fn removal_plan(dir: &Path, marker: &str) -> std::io::Result<Vec<PathBuf>> {
+    let mut entries: Vec<(u8, PathBuf)> = Vec::new();
+    for e in fs::read_dir(dir)? {
+        let e = e?;
+        let name = e.file_name();
+        // Folders, other files, the marker, the manifest.
+        let rank = match () {
+            () if name == MANIFEST_FILE => 3,
+            () if name == marker => 2,
+            () => u8::from(!e.file_type()?.is_dir()),
+        };
+        entries.push((rank, e.path()));
+    }
+    entries.sort();
+    Ok(entries.into_iter().map(|(_, p)| p).collect())
+}
+
+/// Removes a folder the tool wrote in [`removal_plan`]'s order, then the folder itself.
+fn remove_tool_folder(dir: &Path, marker: &str) -> std::io::Result<()> {
+    for path in removal_plan(dir, marker)? {
+        if fs::symlink_metadata(&path)?.is_dir() {
+            fs::remove_dir_all(&path)?;
+        } else {
+            fs::remove_file(&path)?;
+        }
+    }
+    fs::remove_dir(dir)
 }
 
 /// A report folder being filled; [`StagedDir::commit`] swaps it into place, dropping it without
@@ -538,7 +575,7 @@ impl StagedDir {
             if !ours {
                 return Err(refusal(target, &format!("`{}` is in the way", staging.display())));
             }
-            fs::remove_dir_all(&staging).map_err(|source| write_err(&staging, source))?;
+            remove_tool_folder(&staging, marker).map_err(|source| write_err(&staging, source))?;
         }
         fs::create_dir(&staging).map_err(|source| write_err(&staging, source))?;
         let staged = Self { staging, target: target.to_owned(), legacy_marker: marker.to_owned(), committed: false };
@@ -586,7 +623,7 @@ impl StagedDir {
             if renameat_with(CWD, &self.staging, CWD, &self.target, RenameFlags::EXCHANGE).is_ok() {
                 // The staging path now holds the earlier report: remove it (a kill here leaves a
                 // stale folder with a verifying manifest, which the next run removes).
-                let _ = fs::remove_dir_all(&self.staging);
+                let _ = remove_tool_folder(&self.staging, &self.legacy_marker);
                 return Ok(());
             }
         }
@@ -602,7 +639,7 @@ impl StagedDir {
             let _ = fs::rename(&old, &self.target);
             return Err(write_err(&self.target, source));
         }
-        let _ = fs::remove_dir_all(&old);
+        let _ = remove_tool_folder(&old, &self.legacy_marker);
         Ok(())
     }
 }
@@ -610,7 +647,7 @@ impl StagedDir {
 impl Drop for StagedDir {
     fn drop(&mut self) {
         if !self.committed {
-            let _ = fs::remove_dir_all(&self.staging);
+            let _ = remove_tool_folder(&self.staging, &self.legacy_marker);
         }
     }
 }
@@ -830,6 +867,59 @@ mod tests {
             child.wait().unwrap();
             assert_eq!(process_gone(pid, None), Some(true));
         }
+    }
+
+    /// A run killed while it removes a stale or replaced folder, after any number of removals,
+    /// leaves one the next run still removes: a staging folder of a dead process and a replaced
+    /// report (`.NAME.old-PID`), each cut after every step of [`removal_plan`].
+    #[test]
+    fn a_removal_cut_short_leaves_a_folder_the_next_run_removes() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("out");
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let fill = |dir: &Path| {
+            for (rel, text) in [("scores.json", "{}"), ("index.html", "<p>"), ("u/p/trace.csv", "t\n0\n")] {
+                let path = dir.join(rel);
+                fs::create_dir_all(path.parent().unwrap()).unwrap();
+                fs::write(path, text).unwrap();
+            }
+        };
+        // A finished report to stand at the target, so a replaced one is removed, not restored.
+        let staged = StagedDir::new(&target).unwrap();
+        fill(staged.path());
+        staged.commit().unwrap();
+        let make = |kind: &str| -> PathBuf {
+            let dir = sibling(&target, kind, dead);
+            let _ = fs::remove_dir_all(&dir);
+            fs::create_dir(&dir).unwrap();
+            fill(&dir);
+            let manifest = if kind == PARTIAL {
+                Manifest { pid: Some(dead), process_start: None, ..Manifest::staging() }
+            } else {
+                Manifest { state: State::Complete, pid: None, process_start: None, ..manifest_of(&dir).unwrap() }
+            };
+            fs::write(dir.join(MANIFEST_FILE), manifest.to_bytes()).unwrap();
+            dir
+        };
+        for kind in [PARTIAL, OLD] {
+            let steps = removal_plan(&make(kind), "scores.json").unwrap().len();
+            assert_eq!(steps, 4, "u/, index.html, scores.json, the manifest");
+            for cut in 0..=steps {
+                let dir = make(kind);
+                for path in removal_plan(&dir, "scores.json").unwrap().into_iter().take(cut) {
+                    if path.is_dir() {
+                        fs::remove_dir_all(&path).unwrap();
+                    } else {
+                        fs::remove_file(&path).unwrap();
+                    }
+                }
+                clean_stale_folders(&target, "scores.json");
+                assert!(fs::symlink_metadata(&dir).is_err(), "{kind} cut after {cut} removals is left");
+            }
+        }
+        assert!(Manifest::read(&target).unwrap().is_some_and(|m| m.state == State::Complete));
     }
 
     #[test]
