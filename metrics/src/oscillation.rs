@@ -236,24 +236,28 @@ struct Sums {
     dx: f64,
 }
 
-impl Sums {
-    /// Two passes over the rows: the coordinates, then the parts outside the basis.
-    fn of(s: &Series, c: &[f64], d: &[f64]) -> Self {
-        let (mut qc, mut qd) = ([0.0; MAX_POWERS], [0.0; MAX_POWERS]);
-        for ((&cj, &dj), row) in c.iter().zip(d).zip(&s.q) {
-            for k in 0..MAX_POWERS {
-                qc[k] += row[k] * cj;
-                qd[k] += row[k] * dj;
-            }
+/// A column's coordinates on the basis.
+fn coordinates(s: &Series, c: &[f64]) -> [f64; MAX_POWERS] {
+    let mut qc = [0.0; MAX_POWERS];
+    for (&cj, row) in c.iter().zip(&s.q) {
+        for k in 0..MAX_POWERS {
+            qc[k] += row[k] * cj;
         }
-        let outside = c.iter().zip(d).zip(&s.q).map(|((&cj, &dj), row)| (cj - dot4(row, &qc), dj - dot4(row, &qd)));
-        Self::from_parts(qc, qd, outside.zip(&s.x).map(|((c, d), &x)| (c, d, x)))
     }
+    qc
+}
 
-    /// The sums of the parts outside the basis `(c⊥_j, d⊥_j, x_j)`, with the coordinates.
-    fn from_parts(qc: [f64; MAX_POWERS], qd: [f64; MAX_POWERS], parts: impl Iterator<Item = (f64, f64, f64)>) -> Self {
+/// A column's part outside the basis, from its residuals on it (`qc`: its coordinates).
+fn outside<'a>(s: &'a Series, c: &'a [f64], qc: &'a [f64; MAX_POWERS]) -> impl Iterator<Item = f64> + 'a {
+    c.iter().zip(&s.q).map(move |(&cj, row)| cj - dot4(row, qc))
+}
+
+impl Sums {
+    /// The coordinates of `c` and `d`, then the products of their parts outside the basis.
+    fn of(s: &Series, c: &[f64], d: &[f64]) -> Self {
+        let (qc, qd) = (coordinates(s, c), coordinates(s, d));
         let mut m = Self { qc, qd, cc: 0.0, cd: 0.0, dd: 0.0, cx: 0.0, dx: 0.0 };
-        for (c, d, x) in parts {
+        for ((c, d), &x) in outside(s, c, &qc).zip(outside(s, d, &qd)).zip(&s.x) {
             m.cc += c * c;
             m.cd += c * d;
             m.dd += d * d;
@@ -570,26 +574,12 @@ fn aperiodic_rss(s: &Series, degree: usize, span: f64) -> f64 {
             e
         })
         .collect();
-    // Each exponential's coordinates on the basis and its part outside it, from its residuals.
-    let on_basis: Vec<[f64; MAX_POWERS]> = exps
-        .iter()
-        .map(|e| {
-            let mut qe = [0.0; MAX_POWERS];
-            for (&ej, row) in e.iter().zip(&s.q) {
-                for k in 0..MAX_POWERS {
-                    qe[k] += row[k] * ej;
-                }
-            }
-            qe
-        })
-        .collect();
-    let outside: Vec<Vec<f64>> = exps
-        .iter()
-        .zip(&on_basis)
-        .map(|(e, qe)| e.iter().zip(&s.q).map(|(&ej, row)| ej - dot4(row, qe)).collect())
-        .collect();
-    let with_x: Vec<f64> = outside.iter().map(|e| dot(e, &s.x)).collect();
-    let gram: Vec<Vec<f64>> = outside.iter().map(|a| outside.iter().map(|b| dot(a, b)).collect()).collect();
+    // Each exponential's coordinates on the basis and its part outside it (what `Sums::of` sums
+    // for a pair), once per rate.
+    let on_basis: Vec<[f64; MAX_POWERS]> = exps.iter().map(|e| coordinates(s, e)).collect();
+    let parts: Vec<Vec<f64>> = exps.iter().zip(&on_basis).map(|(e, qe)| outside(s, e, qe).collect()).collect();
+    let with_x: Vec<f64> = parts.iter().map(|e| dot(e, &s.x)).collect();
+    let gram: Vec<Vec<f64>> = parts.iter().map(|a| parts.iter().map(|b| dot(a, b)).collect()).collect();
     let mut best = ([0.0, 0.0], f64::INFINITY);
     for (i, &l1) in rates.iter().enumerate() {
         for (m, &l2) in rates.iter().enumerate().skip(i + 1) {
