@@ -411,13 +411,26 @@ pub fn annotate_load_steps(score: &mut CaseScore, profile: &ProfileFile) {
 /// worker, and keeps no frequency. So a suite's memory holds its references' frequencies, not
 /// every load step it ran, whatever order it lists them in.
 struct Comparisons {
-    /// Per case: (synchronous machine, profile id, rating): who may pair with whom.
-    keys: Vec<(bool, String, f64)>,
+    /// Per case: who may pair with whom.
+    keys: Vec<PairKey>,
     /// Per case: the last case in suite order it may pair with, if any.
     last_partner: Vec<Option<usize>>,
     /// The references run so far, by case index; each let go once its last partner is scored.
     references: Vec<Option<Reference>>,
     done: std::collections::BTreeMap<(usize, usize), ReferenceComparison>,
+}
+
+/// A case's (synchronous machine, profile id, rating's bits): it pairs with the cases on its
+/// profile and rating of the other kind, the synchronous machines with the units set against them.
+type PairKey = (bool, String, u64);
+
+fn own(k: &PairKey) -> (bool, &str, u64) {
+    (k.0, &k.1, k.2)
+}
+
+/// The key of the cases `k` pairs with.
+fn partner(k: &PairKey) -> (bool, &str, u64) {
+    (!k.0, &k.1, k.2)
 }
 
 /// What the comparisons read of a reference's case: its score and its full-resolution trace's
@@ -430,21 +443,20 @@ struct Reference {
 
 impl Comparisons {
     fn new(pending: &[PendingCase<'_>]) -> Self {
-        let keys = pending.iter().map(|c| (c.decl.fixed_speed, c.profile.id.clone(), c.decl.rated_power_mw)).collect();
+        let keys = pending
+            .iter()
+            .map(|c| (c.decl.fixed_speed, c.profile.id.clone(), c.decl.rated_power_mw.to_bits()))
+            .collect();
         Self::from_keys(keys)
     }
 
-    fn from_keys(keys: Vec<(bool, String, f64)>) -> Self {
-        // The last case of each (synchronous, profile, rating): a case's last partner is that of
-        // the other kind on its profile and rating.
+    fn from_keys(keys: Vec<PairKey>) -> Self {
+        // The last case of each key: a case's last partner is the last of its partners' key.
         let mut last = std::collections::HashMap::new();
-        for (m, (sync, profile, mw)) in keys.iter().enumerate() {
-            last.insert((*sync, profile.as_str(), mw.to_bits()), m);
+        for (m, k) in keys.iter().enumerate() {
+            last.insert(own(k), m);
         }
-        let last_partner = keys
-            .iter()
-            .map(|(sync, profile, mw)| last.get(&(!sync, profile.as_str(), mw.to_bits())).copied())
-            .collect();
+        let last_partner = keys.iter().map(|k| last.get(&partner(k)).copied()).collect();
         Self {
             references: (0..keys.len()).map(|_| None).collect(),
             keys,
@@ -454,9 +466,8 @@ impl Comparisons {
     }
 
     /// Whether cases `i` and `j` pair (when both are on a load step).
-    fn pair(keys: &[(bool, String, f64)], i: usize, j: usize) -> bool {
-        let (a, b) = (&keys[i], &keys[j]);
-        a.0 != b.0 && a.1 == b.1 && a.2 == b.2
+    fn pair(keys: &[PairKey], i: usize, j: usize) -> bool {
+        partner(&keys[i]) == own(&keys[j])
     }
 
     /// Whether case `i` is a reference: a synchronous machine some case pairs with.
@@ -1147,7 +1158,7 @@ mod tests {
     /// with (another rating, another profile) is no reference.
     #[test]
     fn a_reference_is_kept_until_its_last_partner_is_scored() {
-        let key = |sync: bool, profile: &str, mw: f64| (sync, profile.to_owned(), mw);
+        let key = |sync: bool, profile: &str, mw: f64| (sync, profile.to_owned(), f64::to_bits(mw));
         let keys = vec![
             key(false, "plus20", 400.0), // 0: pairs with 2 and 4
             key(true, "plus20", 200.0),  // 1: another rating, no partner
