@@ -14,7 +14,7 @@ use crate::import::{self, quality, Bases, ImportOptions};
 use crate::model::{build_case, CaseModel, ROW_HEAD};
 use crate::results::{CaseRun, InputFile, SuiteRun};
 use crate::solver::{integrate_with, Method, StepGrid};
-use inertia_metrics::compare::{compare_frequencies, ReferenceComparison};
+use inertia_metrics::compare::{compare, ReferenceComparison};
 use inertia_metrics::detect::{detect_events, DetectOptions};
 use inertia_metrics::families::{self, rte::GridFormingDeclaration, CaseContext, Family, VerdictsSection};
 use inertia_metrics::numeric::finite;
@@ -494,10 +494,8 @@ impl Comparisons {
             .filter(|&(r, _)| Self::pair(&self.keys, r, i))
             .filter_map(|(r, reference)| reference.as_ref().map(|f| (r, f)))
             .map(|(r, f)| {
-                let row = compare_frequencies(
-                    (&f.score, &f.time_s, &f.frequency_hz),
-                    (score, trace.time_s(), trace.frequency_hz()),
-                );
+                let row =
+                    compare((&f.score, &f.time_s, &f.frequency_hz), (score, trace.time_s(), trace.frequency_hz()));
                 ((r, i), row)
             })
             .collect()

@@ -4,7 +4,6 @@
 
 use crate::numeric::{finite, sample_range, Interpolator};
 use crate::scorecard::CaseScore;
-use crate::trace::Trace;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -21,19 +20,9 @@ pub struct ReferenceComparison {
     pub frequency_rms_difference_hz: Option<f64>,
 }
 
-/// Compares `case` with `reference`, both scored on the same profile.
-pub fn compare(reference: (&CaseScore, &Trace), case: (&CaseScore, &Trace)) -> ReferenceComparison {
-    let (rs, rt) = reference;
-    let (cs, ct) = case;
-    compare_frequencies((rs, rt.time_s(), rt.frequency_hz()), (cs, ct.time_s(), ct.frequency_hz()))
-}
-
-/// [`compare`] on each case's times and frequencies (the times increasing; a longer column is
-/// read as long as the other), without a trace built around them.
-pub fn compare_frequencies(
-    reference: (&CaseScore, &[f64], &[f64]),
-    case: (&CaseScore, &[f64], &[f64]),
-) -> ReferenceComparison {
+/// Compares `case` with `reference`, both scored on the same profile, from each one's times and
+/// frequencies (the times increasing; a longer column is read as long as the other).
+pub fn compare(reference: (&CaseScore, &[f64], &[f64]), case: (&CaseScore, &[f64], &[f64])) -> ReferenceComparison {
     let (rs, rt, rf) = reference;
     let (cs, ct, cf) = case;
     let (rn, cn) = (rt.len().min(rf.len()), ct.len().min(cf.len()));
@@ -94,9 +83,7 @@ mod tests {
         let t: Vec<f64> = (0..=300).map(|i| f64::from(i) * 0.01).collect();
         let fa: Vec<f64> = t.iter().map(|&x| if x < 1.0 { 50.0 } else { 50.0 - (x - 1.0) }).collect();
         let fb: Vec<f64> = fa.iter().zip(&t).map(|(f, &x)| if x < 1.0 { *f } else { f + 0.01 }).collect();
-        let ta = Trace::new(t.clone(), fa, vec![0.0; 301]).unwrap();
-        let tb = Trace::new(t, fb, vec![0.0; 301]).unwrap();
-        let c = compare((&case("sm", 68.0), &ta), (&case("dfim", 63.0), &tb));
+        let c = compare((&case("sm", 68.0), &t, &fa), (&case("dfim", 63.0), &t, &fb));
         assert!((c.mean_dp_ratio.unwrap() - 63.0 / 68.0).abs() < 1e-12);
         assert!((c.frequency_max_difference_hz.unwrap() - 0.01).abs() < 1e-12);
         assert!((c.frequency_rms_difference_hz.unwrap() - 0.01).abs() < 1e-12);
