@@ -537,13 +537,18 @@ fn removal_plan(dir: &Path, marker: &str) -> std::io::Result<Vec<PathBuf>> {
 /// Removes a folder the tool wrote in [`removal_plan`]'s order, then the folder itself.
 fn remove_tool_folder(dir: &Path, marker: &str) -> std::io::Result<()> {
     for path in removal_plan(dir, marker)? {
-        if fs::symlink_metadata(&path)?.is_dir() {
-            fs::remove_dir_all(&path)?;
-        } else {
-            fs::remove_file(&path)?;
-        }
+        remove_entry(&path)?;
     }
     fs::remove_dir(dir)
+}
+
+/// Removes one entry of [`removal_plan`]: a sub-folder whole, else the file (or link) itself.
+fn remove_entry(path: &Path) -> std::io::Result<()> {
+    if fs::symlink_metadata(path)?.is_dir() {
+        fs::remove_dir_all(path)
+    } else {
+        fs::remove_file(path)
+    }
 }
 
 /// A report folder being filled; [`StagedDir::commit`] swaps it into place, dropping it without
@@ -909,11 +914,7 @@ mod tests {
             for cut in 0..=steps {
                 let dir = make(kind);
                 for path in removal_plan(&dir, "scores.json").unwrap().into_iter().take(cut) {
-                    if path.is_dir() {
-                        fs::remove_dir_all(&path).unwrap();
-                    } else {
-                        fs::remove_file(&path).unwrap();
-                    }
+                    remove_entry(&path).unwrap();
                 }
                 clean_stale_folders(&target, "scores.json");
                 assert!(fs::symlink_metadata(&dir).is_err(), "{kind} cut after {cut} removals is left");
