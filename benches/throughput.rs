@@ -170,9 +170,9 @@ fn suite(b: Bencher, formats: Formats) {
     });
 }
 
-/// A sweep of `points` ten-second grid points of `unit` on the 2 Hz/s ramp (the grid `params`
-/// spans), timed in cases/s on a rayon pool of `threads`.
-fn bench_sweep(b: Bencher, threads: usize, unit: &str, params: [&str; 3], points: usize) {
+/// A sweep of the ten-second grid points `params` span, of `unit` on the 2 Hz/s ramp, timed in
+/// cases/s on a rayon pool of `threads`.
+fn bench_sweep(b: Bencher, threads: usize, unit: &str, params: [&str; 3]) {
     let spec = SweepSpec {
         unit_path: profiles().join(unit),
         profile_path: profiles().join("profiles/rocof-2hz-1s.toml"),
@@ -181,6 +181,7 @@ fn bench_sweep(b: Bencher, threads: usize, unit: &str, params: [&str; 3], points
         metrics: Vec::new(),
         heatmap: None,
     };
+    let points: usize = spec.params.iter().map(|p| p.values.len()).product();
     b.counter(ItemsCount::new(points))
         .bench(|| inertia_score::sweep::run(&spec, None, Some(threads), &|| {}).expect("sweep runs"));
 }
@@ -190,7 +191,7 @@ fn bench_sweep(b: Bencher, threads: usize, unit: &str, params: [&str; 3], points
 #[divan::bench(args = [1, 2], sample_count = 10)]
 fn sweep_cases_per_second(b: Bencher, threads: usize) {
     let params = ["machine.damping_ratio=0.1,0.15,0.2,0.25", "rocof=1,2", "profile.duration_s=10"];
-    bench_sweep(b, threads, "units/frades2-fixed-speed.toml", params, 8);
+    bench_sweep(b, threads, "units/frades2-fixed-speed.toml", params);
 }
 
 /// The issue-16 sweep target (≥ 100 000 ten-second DFIM cases per minute on 2 threads): the DFIM
@@ -202,7 +203,6 @@ fn sweep_dfim_cases_per_second(b: Bencher, threads: usize) {
         threads,
         "units/frades2-dfim-kd8.toml",
         ["controller.kd_s=2,4,6,8", "rocof=1,2", "profile.duration_s=10"],
-        8,
     );
 }
 
@@ -216,7 +216,6 @@ fn sweep_dfim_128_points_cases_per_second(b: Bencher, threads: usize) {
         threads,
         "units/frades2-dfim-kd8.toml",
         ["controller.kd_s=2:8:64", "rocof=1,2", "profile.duration_s=10"],
-        128,
     );
 }
 
