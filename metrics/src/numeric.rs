@@ -219,8 +219,15 @@ pub fn median_in_place(v: &mut [f64]) -> Option<f64> {
 /// (1.4826·MAD/√6): a smooth signal hardly moves a second difference, an event's kinks are too
 /// few to move a median, so the estimate is the recorder's noise alone (0 for a simulation).
 pub fn noise_sigma(y: &[f64]) -> f64 {
-    let mut d2: Vec<f64> = y.windows(3).map(|w| (w[2] - 2.0 * w[1] + w[0]).abs()).collect();
-    median_in_place(&mut d2).map_or(0.0, |m| 1.4826 * m / 6f64.sqrt())
+    // The magnitudes as their bit patterns: for non-negative floats (NaN excepted) the integer
+    // order is the numeric order, and an integer selection is cheaper than `total_cmp`'s.
+    let mut d2: Vec<u64> = y.windows(3).map(|w| (w[2] - 2.0 * w[1] + w[0]).abs().to_bits()).collect();
+    if d2.is_empty() {
+        return 0.0;
+    }
+    let k = d2.len() / 2;
+    let (_, m, _) = d2.select_nth_unstable(k);
+    1.4826 * f64::from_bits(*m) / 6f64.sqrt()
 }
 
 /// Solves the dense linear system `a·x = b` (row-major `n×n`) by Gaussian elimination with
