@@ -20,7 +20,7 @@ use inertia_metrics::{Thresholds, Trace};
 use inertia_score::config::{ProfileFile, UnitFile};
 use inertia_score::model::build_case;
 use inertia_score::report::{write_run, Formats};
-use inertia_score::runner::{declaration, run_suite, score_profile, score_trace, simulate_model};
+use inertia_score::runner::{declaration, recycle, run_suite, score_profile, score_trace, simulate_model};
 use inertia_score::sweep::{Param, SweepSpec};
 use std::path::PathBuf;
 
@@ -60,15 +60,23 @@ fn score(c: &Case, trace: &Trace) -> inertia_metrics::CaseScore {
         .expect("bundled case scores")
 }
 
-/// Assemble, simulate and score one case: what one point of a sweep costs.
+/// Assemble, simulate and score one case: what one point of a sweep costs, its trace's buffers
+/// kept for the next case as a sweep keeps them ([`recycle`]). Freed instead, the trace is
+/// faulted in afresh whenever glibc trims its heap, which depends on where the run's other
+/// allocations happen to lie: the same code took its 10-s fixed-speed case in 0.72 ms in one
+/// build and 1.03 ms in another.
 fn run_case(c: &Case) -> inertia_metrics::CaseScore {
-    score(c, &simulate(c))
+    let trace = simulate(c);
+    let score = score(c, &trace);
+    recycle(trace);
+    score
 }
 
-/// Benchmarks the simulation of one case alone (assembly and integration, no scoring).
+/// Benchmarks the simulation of one case alone (assembly and integration, no scoring), its
+/// buffers recycled as in [`run_case`].
 fn bench_simulate(b: Bencher, unit: &str, profile: &str) {
     let c = load(unit, profile);
-    b.bench(|| simulate(&c));
+    b.bench(|| recycle(simulate(&c)));
 }
 
 /// Benchmarks the scoring of one already simulated case alone.
