@@ -226,6 +226,7 @@ impl super::BusUnit for SyncMachine {
     }
 
     /// One sine per evaluation: the electrical power of the swing equation is the one recorded.
+    #[inline]
     fn derivatives_recorded(
         &self,
         _t: f64,
