@@ -13,7 +13,7 @@ use crate::error::{num, Error, Problem, Result};
 use crate::import::{self, quality, Bases, ImportOptions};
 use crate::model::{build_case, CaseModel, ROW_HEAD};
 use crate::results::{CaseRun, InputFile, SuiteRun};
-use crate::solver::{integrate_with, Method, StepGrid};
+use crate::solver::{integrate_with, Method, Recorder, StepGrid};
 use inertia_metrics::compare::{compare, ReferenceComparison};
 use inertia_metrics::detect::{detect_events, DetectOptions};
 use inertia_metrics::families::{self, rte::GridFormingDeclaration, CaseContext, Family, VerdictsSection};
@@ -90,6 +90,59 @@ pub fn simulate_model(
 /// 48 KiB).
 const ROWS_PER_BLOCK: usize = 256;
 
+/// The recorder of a simulation: every channel's column (frequency, power, speed, then the
+/// model's), filled from a block of rows at a time. The model writes each row into the block
+/// directly, and a block that is complete is transposed into the columns while it stays in
+/// cache.
+struct TraceRecorder {
+    width: usize,
+    block: Vec<f64>,
+    /// Grid index of the block's first row.
+    first: usize,
+    columns: Vec<Vec<f64>>,
+}
+
+impl TraceRecorder {
+    fn new(width: usize, n: usize) -> Self {
+        Self {
+            width,
+            block: vec![0.0; ROWS_PER_BLOCK * width],
+            first: 0,
+            columns: (0..width).map(|_| spare_column(n)).collect(),
+        }
+    }
+
+    /// Moves the first `rows` rows of the block into the columns (out of line, so that
+    /// [`Recorder::row`] is small enough to be inlined into the integrator's step).
+    #[inline(never)]
+    fn flush(&mut self, rows: usize) {
+        let block = &self.block[..rows * self.width];
+        for (j, col) in self.columns.iter_mut().enumerate() {
+            col.extend(block.chunks_exact(self.width).map(|r| r[j]));
+        }
+    }
+
+    /// The columns, with the rows of the points up to `last` moved in.
+    fn finish(mut self, last: usize) -> Vec<Vec<f64>> {
+        self.flush(last + 1 - self.first);
+        self.columns
+    }
+}
+
+impl Recorder for TraceRecorder {
+    #[inline]
+    fn row(&mut self, k: usize) -> &mut [f64] {
+        // The rows before `k` are final: a block is complete when its successor's first row is
+        // asked for.
+        if k == self.first + ROWS_PER_BLOCK {
+            self.flush(ROWS_PER_BLOCK);
+            self.first = k;
+        }
+        let at = (k - self.first) * self.width;
+        &mut self.block[at..at + self.width]
+    }
+}
+
 /// [`simulate_model`] with the steps taken by `method` ([`Method::Rk4`]: RK4 at every step, the
 /// reference the default is checked against).
 pub fn simulate_model_with(
@@ -101,52 +154,36 @@ pub fn simulate_model_with(
     let grid = StepGrid::new(profile.start_s(), profile.end_s(), step_s, &profile.breakpoints());
     let names = model.channel_names();
     let n = grid.len();
-    let mut t = spare_column(n);
-    let width = ROW_HEAD + names.len();
-    // Every channel's column (frequency, power, speed, then the model's), filled from a block of
-    // rows at a time: one copy per row, and a transposition of a block that stays in cache.
-    let mut columns: Vec<Vec<f64>> = (0..width).map(|_| spare_column(n)).collect();
-    let mut block: Vec<f64> = Vec::with_capacity(ROWS_PER_BLOCK * width);
-    let flush = |block: &mut Vec<f64>, columns: &mut [Vec<f64>]| {
-        for (j, col) in columns.iter_mut().enumerate() {
-            col.extend(block.chunks_exact(width).map(|r| r[j]));
-        }
-        block.clear();
-    };
-    let mut row = vec![0.0; width];
+    let mut rec = TraceRecorder::new(ROW_HEAD + names.len(), n);
     let mut x = model.initial_state();
-    integrate_with(model, &mut x, &grid, &mut row, method, |_, ti, _, row| {
-        t.push(ti);
-        block.extend_from_slice(row);
-        if block.len() == ROWS_PER_BLOCK * width {
-            flush(&mut block, &mut columns);
-        }
-    })
-    .map_err(|d| SimulationFailure { t_s: d.t_s, message: d.to_string() })?;
-    flush(&mut block, &mut columns);
-    let mut columns = columns.into_iter();
+    integrate_with(model, &mut x, &grid, &mut rec, method, |_, _, _| {})
+        .map_err(|d| SimulationFailure { t_s: d.t_s, message: d.to_string() })?;
+    let mut columns = rec.finish(n - 1).into_iter();
     let (f, p, s) =
         (columns.next().unwrap_or_default(), columns.next().unwrap_or_default(), columns.next().unwrap_or_default());
     let extra = columns;
-    let not_finite = |e: TraceError, t: &[f64]| match e {
+    // Every grid point is a sample: the time column is the grid's.
+    let times = grid.times();
+    let not_finite = |e: TraceError| match e {
         TraceError::NotFinite { channel, row } => SimulationFailure {
-            t_s: t[row],
+            t_s: times[row],
             message: format!(
                 "the simulation produced a non-finite `{channel}` at t = {} s (the model left its range of \
                  validity)",
-                num(t[row])
+                num(times[row])
             ),
         },
-        other => SimulationFailure { t_s: t[0], message: other.to_string() },
+        other => SimulationFailure { t_s: times[0], message: other.to_string() },
     };
-    let times = t.clone();
-    let mut trace = Trace::new(t, f, p).map_err(|e| not_finite(e, &times))?;
+    let mut t = spare_column(n);
+    t.extend_from_slice(times);
+    let mut trace = Trace::new(t, f, p).map_err(not_finite)?;
     // A converter has no rotor: its trace has no speed column.
     if model.has_speed() {
-        trace = trace.with_speed(s).map_err(|e| not_finite(e, &times))?;
+        trace = trace.with_speed(s).map_err(not_finite)?;
     }
     for (name, col) in names.into_iter().zip(extra) {
-        trace = trace.with_channel(name, col).map_err(|e| not_finite(e, &times))?;
+        trace = trace.with_channel(name, col).map_err(not_finite)?;
     }
     Ok(trace)
 }

@@ -107,29 +107,15 @@ impl Rk4 {
 
     /// Advances `x` from `t` to `t + h`.
     pub fn step<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, h: f64, x: &mut [f64]) {
-        sys.derivatives(t, x, &mut self.k1);
-        self.finish(sys, t, h, x);
-    }
-
-    /// The first stage at `(t, x)`, with the recorded signals of that point in `row` (none when
-    /// `row` is empty).
-    fn first_stage<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, x: &[f64], row: &mut [f64]) {
-        if row.is_empty() {
-            sys.derivatives(t, x, &mut self.k1);
-        } else {
-            sys.derivatives_recorded(t, x, &mut self.k1, row);
-        }
-    }
-
-    /// The other three stages and the update, with `k1` already evaluated at `(t, x)`.
-    fn finish<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, h: f64, x: &mut [f64]) {
-        let k1 = std::mem::take(&mut self.k1);
-        self.finish_from(sys, t, h, x, &k1);
+        let mut k1 = std::mem::take(&mut self.k1);
+        sys.derivatives(t, x, &mut k1);
+        self.finish(sys, t, h, x, &k1);
         self.k1 = k1;
     }
 
-    /// [`Rk4::finish`] with the first stage `k1` held elsewhere (the Adams history's newest).
-    fn finish_from<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, h: f64, x: &mut [f64], k1: &[f64]) {
+    /// The other three stages and the update, with the first stage `k1` evaluated at `(t, x)`
+    /// ([`integrate_with`]'s is the newest derivative of its Adams history).
+    fn finish<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, h: f64, x: &mut [f64], k1: &[f64]) {
         let half = 0.5 * h;
         axpy(&mut self.stage, x, half, k1);
         sys.derivatives(t + half, &self.stage, &mut self.k2);
@@ -149,6 +135,17 @@ impl Rk4 {
 fn axpy(out: &mut [f64], x: &[f64], a: f64, k: &[f64]) {
     for ((s, &xi), &ki) in out.iter_mut().zip(x).zip(k) {
         *s = xi + a * ki;
+    }
+}
+
+/// dx/dt at `(t, x)` into `dx`, with the recorded signals of that point in `row` (none when
+/// `row` is empty).
+#[inline]
+fn evaluate<D: Dynamics + ?Sized>(sys: &D, t: f64, x: &[f64], dx: &mut [f64], row: &mut [f64]) {
+    if row.is_empty() {
+        sys.derivatives(t, x, dx);
+    } else {
+        sys.derivatives_recorded(t, x, dx, row);
     }
 }
 
@@ -183,11 +180,15 @@ const AB4: [f64; 4] = [55.0 / 24.0, -59.0 / 24.0, 37.0 / 24.0, -9.0 / 24.0];
 /// Milne's device: the predictor's local error is 251/270 of corrector − predictor.
 const MILNE: f64 = 251.0 / 270.0;
 
-/// The last four derivatives on the grid, newest first, and how many of them are usable.
+/// The last four derivatives on the grid, newest first, how many of them are usable, and a free
+/// buffer for the next. Every evaluation on the grid (a step's first stage, the Adams step's
+/// check at its end) writes its derivatives into the free buffer; taking them as the newest
+/// swaps it with the discarded f_{n−4}'s, and no derivative is copied.
 struct History {
     f: [Vec<f64>; 4],
     /// Index of f_n in `f`.
     head: usize,
+    free: Vec<f64>,
     /// How many consecutive derivatives on steps of length `h` are held (0..=4).
     valid: usize,
     h: f64,
@@ -195,14 +196,14 @@ struct History {
 
 impl History {
     fn new(dim: usize) -> Self {
-        Self { f: std::array::from_fn(|_| vec![0.0; dim]), head: 0, valid: 0, h: 0.0 }
+        Self { f: std::array::from_fn(|_| vec![0.0; dim]), head: 0, free: vec![0.0; dim], valid: 0, h: 0.0 }
     }
 
-    /// Takes f_n from `k1`, reached by a step of length `h_prev` (0: the history starts again
-    /// here), by swapping buffers: `k1` is left holding the discarded f_{n−4}.
-    fn push(&mut self, k1: &mut Vec<f64>, h_prev: f64) {
+    /// Takes the derivatives in the free buffer as f_n, reached by a step of length `h_prev` (0:
+    /// the history starts again here).
+    fn push(&mut self, h_prev: f64) {
         self.head = (self.head + 3) % 4;
-        std::mem::swap(&mut self.f[self.head], k1);
+        std::mem::swap(&mut self.f[self.head], &mut self.free);
         if !(h_prev > 0.0) || self.valid == 0 {
             self.valid = 1;
         } else if self.valid == 1 || (h_prev - self.h).abs() > 1e-9 * self.h {
@@ -226,40 +227,23 @@ const MAX_BACKOFF: u32 = 8;
 struct Adams {
     history: History,
     predicted: Vec<f64>,
-    k: Vec<f64>,
-    row: Vec<f64>,
     /// Steps still to take by RK4 before the next try, and how many the last refusal set.
     skip: u32,
     backoff: u32,
 }
 
 impl Adams {
-    fn new(dim: usize, row_len: usize) -> Self {
-        Self {
-            history: History::new(dim),
-            predicted: vec![0.0; dim],
-            k: vec![0.0; dim],
-            row: vec![0.0; row_len],
-            skip: 0,
-            backoff: 0,
-        }
+    fn new(dim: usize) -> Self {
+        Self { history: History::new(dim), predicted: vec![0.0; dim], skip: 0, backoff: 0 }
     }
 
-    /// Predicts the step of length `h` from `x` to `t_next`, evaluates the model there (with
-    /// the recorder into `self.row` when `record`) and, when Milne's estimate is within
-    /// [`AB_TOLERANCE`] for every state, takes it: `x` becomes the prediction, `k1` its
-    /// derivatives, `self.row` the row of the new state, and the result is true. Otherwise only
-    /// `self.row` and the scratch are changed.
-    fn try_step<D: Dynamics + ?Sized>(
-        &mut self,
-        sys: &D,
-        t_next: f64,
-        h: f64,
-        x: &mut [f64],
-        k1: &mut Vec<f64>,
-        record: bool,
-    ) -> bool {
-        let hist = &self.history;
+    /// Predicts the step of length `h` from `x` to `t_next`, evaluates the model there (the
+    /// derivatives into the history's free buffer, the recorded signals into `row` unless it is
+    /// empty) and, when Milne's estimate is within [`AB_TOLERANCE`] for every state, takes it:
+    /// `x` becomes the prediction, the free buffer holds its derivatives, `row` the row of the
+    /// new state, and the result is true. Otherwise `x` is left as it was.
+    fn try_step<D: Dynamics + ?Sized>(&mut self, sys: &D, t_next: f64, h: f64, x: &mut [f64], row: &mut [f64]) -> bool {
+        let hist = &mut self.history;
         if hist.valid < 4 || (h - hist.h).abs() > 1e-9 * hist.h {
             (self.skip, self.backoff) = (0, 0);
             return false;
@@ -271,21 +255,22 @@ impl Adams {
             self.skip -= 1;
             return false;
         }
-        let (f0, f1, f2, f3) = (hist.at(0), hist.at(1), hist.at(2), hist.at(3));
-        for (((((p, &xi), a), b), c), d) in self.predicted.iter_mut().zip(x.iter()).zip(f0).zip(f1).zip(f2).zip(f3) {
+        // Every slice cut to the state's length: the loops know their bounds.
+        let n = x.len();
+        let (f, head, k) = (&hist.f, hist.head, &mut hist.free);
+        let at = |j: usize| &f[(head + j) % 4][..n];
+        let (f0, f1, f2, f3) = (at(0), at(1), at(2), at(3));
+        let predicted = &mut self.predicted[..n];
+        for (((((p, &xi), a), b), c), d) in predicted.iter_mut().zip(&*x).zip(f0).zip(f1).zip(f2).zip(f3) {
             *p = xi + h * (AB4[0] * a + AB4[1] * b + AB4[2] * c + AB4[3] * d);
         }
-        if record {
-            sys.derivatives_recorded(t_next, &self.predicted, &mut self.k, &mut self.row);
-        } else {
-            sys.derivatives(t_next, &self.predicted, &mut self.k);
-        }
+        evaluate(sys, t_next, predicted, k, row);
         // Corrector − predictor is (9h/24)·(f_{n+1} − 4f_n + 6f_{n−1} − 4f_{n−2} + f_{n−3}), the
         // AM4 and AB4 weights subtracted: the fourth difference of the derivatives, without the
         // cancellation of x in (x + …) − (x + …).
         let scale = MILNE * 9.0 / 24.0 * h;
         // Every state is tested (no early exit: the loop stays branch-free).
-        let accepted = self.predicted.iter().zip(&self.k).zip(f0).zip(f1).zip(f2).zip(f3).fold(
+        let accepted = predicted.iter().zip(&k[..n]).zip(f0).zip(f1).zip(f2).zip(f3).fold(
             true,
             |ok, (((((&p, &k), a), b), c), d)| {
                 let fourth = (k + d) - 4.0 * (a + c) + 6.0 * b;
@@ -295,8 +280,7 @@ impl Adams {
             },
         );
         if accepted {
-            x.copy_from_slice(&self.predicted);
-            std::mem::swap(k1, &mut self.k);
+            x.copy_from_slice(predicted);
             self.backoff = 0;
         } else {
             self.backoff = (2 * self.backoff).clamp(1, MAX_BACKOFF);
@@ -359,6 +343,25 @@ impl StepGrid {
     }
 }
 
+/// Where the rows of a recorded integration go ([`integrate_recorded`]): the evaluation at grid
+/// point `k` that is also the first RK stage of the step from there (or the Adams step's check
+/// at its end) writes the signals of that point ([`Dynamics::derivatives_recorded`]) into
+/// `row(k)`. A row may be written more than once (an Adams step refused, or a clamp that moved
+/// the state it evaluated: the point is evaluated again); its last write is from the state
+/// observed at `k`. Points are asked for in order, never one back, and once `row(k + 1)` is
+/// asked for, the rows up to `k` are final.
+pub trait Recorder {
+    /// The row of grid point `k`, of the model's row length (empty: nothing recorded).
+    fn row(&mut self, k: usize) -> &mut [f64];
+}
+
+/// Records nothing: the evaluations are [`Dynamics::derivatives`].
+impl Recorder for () {
+    fn row(&mut self, _k: usize) -> &mut [f64] {
+        &mut []
+    }
+}
+
 /// Integrates `sys` over the grid from state `x`, calling `observe(sys, t, x)` at every grid
 /// point (the initial one included), after the post-step hook: what is observed at `t` has its
 /// clamps applied and the discrete events due at `t` switched.
@@ -369,41 +372,39 @@ pub fn integrate<D: Dynamics + ?Sized>(
     sys: &mut D,
     x: &mut [f64],
     grid: &StepGrid,
-    mut observe: impl FnMut(&D, f64, &[f64]),
+    observe: impl FnMut(&D, f64, &[f64]),
 ) -> Result<(), Diverged> {
-    integrate_recorded(sys, x, grid, &mut [], |d, t, x, _| observe(d, t, x))
+    integrate_recorded(sys, x, grid, &mut (), observe)
 }
 
-/// [`integrate`] with a recorder: at every grid point `observe(sys, t, x, row)` gets the row
-/// [`Dynamics::derivatives_recorded`] filled at `(t, x)` in the evaluation that is also the first
-/// RK stage of the step from there (one more evaluation at the last point). The signals are
-/// those of the state observed, computed once. `row` is the caller's scratch, of the model's
-/// row length (empty: nothing recorded, plain [`integrate`]).
-pub fn integrate_recorded<D: Dynamics + ?Sized>(
+/// [`integrate`] with a [`Recorder`]: the row of every grid point is filled by the evaluation at
+/// that point that is also the first RK stage of the step from there (one more evaluation at the
+/// last point), so the signals are those of the state observed, computed once.
+pub fn integrate_recorded<D: Dynamics + ?Sized, R: Recorder + ?Sized>(
     sys: &mut D,
     x: &mut [f64],
     grid: &StepGrid,
-    row: &mut [f64],
-    observe: impl FnMut(&D, f64, &[f64], &[f64]),
+    rec: &mut R,
+    observe: impl FnMut(&D, f64, &[f64]),
 ) -> Result<(), Diverged> {
-    integrate_with(sys, x, grid, row, Method::default(), observe)
+    integrate_with(sys, x, grid, rec, Method::default(), observe)
 }
 
 /// [`integrate_recorded`] with the steps taken by `method`.
-pub fn integrate_with<D: Dynamics + ?Sized>(
+pub fn integrate_with<D: Dynamics + ?Sized, R: Recorder + ?Sized>(
     sys: &mut D,
     x: &mut [f64],
     grid: &StepGrid,
-    row: &mut [f64],
+    rec: &mut R,
     method: Method,
-    mut observe: impl FnMut(&D, f64, &[f64], &[f64]),
+    mut observe: impl FnMut(&D, f64, &[f64]),
 ) -> Result<(), Diverged> {
     let dim = sys.dim();
     let mut rk = Rk4::new(dim);
-    let mut adams = Adams::new(dim, row.len());
+    let mut adams = Adams::new(dim);
     let mut good = x.to_vec();
-    // Whether rk.k1 and adams.row already hold the evaluation at (t, x): an accepted Adams step's
-    // (after a rejected one, rk.k1 holds a discarded derivative that nothing reads).
+    // Whether the history's free buffer and the recorder's row of (t, x) already hold the
+    // evaluation at (t, x): an accepted Adams step's.
     let mut evaluated = false;
     // Length of the step that reached x with the history still smooth (0: start it again).
     let mut h_prev = 0.0;
@@ -411,40 +412,31 @@ pub fn integrate_with<D: Dynamics + ?Sized>(
     // The model's discrete state as the last post-step hook left it (only the hook switches it).
     let mut fingerprint = sys.discrete_state();
     let ts = grid.times();
-    let record = !row.is_empty();
+    let adaptive = method == Method::Adaptive;
     for (n, w) in ts.windows(2).enumerate() {
-        // The row of (t, x): the accepted Adams step's evaluation (its own buffer, so the row is
-        // never copied), else the first stage's.
-        if evaluated {
-            observe(sys, w[0], x, &adams.row);
-        } else {
-            rk.first_stage(sys, w[0], x, row);
-            observe(sys, w[0], x, row);
+        let (t, t_next) = (w[0], w[1]);
+        if !evaluated {
+            evaluate(sys, t, x, &mut adams.history.free, rec.row(n));
         }
+        observe(sys, t, x);
         if breaks.next_if(|&&b| b == n).is_some() {
             h_prev = 0.0;
         }
-        let h = w[1] - w[0];
-        let adaptive = method == Method::Adaptive;
-        evaluated = adaptive && {
-            adams.history.push(&mut rk.k1, h_prev);
-            adams.try_step(sys, w[1], h, x, &mut rk.k1, record)
-        };
+        let h = t_next - t;
+        // The evaluation at (t, x) becomes f_n: the first RK stage, and the Adams step's newest.
+        adams.history.push(h_prev);
+        evaluated = adaptive && adams.try_step(sys, t_next, h, x, rec.row(n + 1));
         // An accepted Adams step is finite (a non-finite value fails its check); RK4's is checked.
         if !evaluated {
             good.copy_from_slice(x);
-            if adaptive {
-                rk.finish_from(sys, w[0], h, x, adams.history.at(0));
-            } else {
-                rk.finish(sys, w[0], h, x);
-            }
+            rk.finish(sys, t, h, x, adams.history.at(0));
             if let Some(i) = x.iter().position(|v| !v.is_finite()) {
                 x.copy_from_slice(&good);
                 return Err(Diverged {
-                    t_good_s: w[0],
-                    t_s: w[1],
+                    t_good_s: t,
+                    t_s: t_next,
                     state: sys.state_name(i),
-                    cause: sys.diagnose(w[0], w[1], x),
+                    cause: sys.diagnose(t, t_next, x),
                 });
             }
         }
@@ -455,7 +447,7 @@ pub fn integrate_with<D: Dynamics + ?Sized>(
             rk.stage.copy_from_slice(x);
             &rk.stage
         };
-        sys.after_step(w[1], x);
+        sys.after_step(t_next, x);
         // A clamp that moved the state or a discrete switch breaks the history's smoothness, and
         // the evaluation at the prediction no longer describes the state observed. (Bit by bit,
         // without an early exit: the comparison vectorises.)
@@ -469,15 +461,15 @@ pub fn integrate_with<D: Dynamics + ?Sized>(
             evaluated = false;
         }
     }
-    let last = ts[ts.len() - 1];
-    if evaluated {
-        observe(sys, last, x, &adams.row);
-    } else {
-        if record {
-            rk.first_stage(sys, last, x, row);
+    let last = ts.len() - 1;
+    if !evaluated {
+        let row = rec.row(last);
+        // Without a recorder the last point needs no evaluation.
+        if !row.is_empty() {
+            sys.derivatives_recorded(ts[last], x, &mut adams.history.free, row);
         }
-        observe(sys, last, x, row);
     }
+    observe(sys, ts[last], x);
     Ok(())
 }
 
@@ -539,7 +531,7 @@ mod tests {
         let g = StepGrid::new(0.0, 20.0, h, &[]);
         let mut x = [0.0, 0.0];
         let mut out = Vec::new();
-        integrate_with(&mut sys, &mut x, &g, &mut [], method, |_, _, x, _| out.push([x[0], x[1]])).unwrap();
+        integrate_with(&mut sys, &mut x, &g, &mut (), method, |_, _, x| out.push([x[0], x[1]])).unwrap();
         (out, sys.evaluations.get(), sys.switched_s)
     }
 
@@ -592,7 +584,7 @@ mod tests {
             let mut sys = Silent(Driven::new(1.0005, 0.3));
             let g = StepGrid::new(0.0, 6.0, 1e-3, &[]);
             let mut x = [0.0, 0.0];
-            integrate_with(&mut sys, &mut x, &g, &mut [], method, |_, _, _, _| {}).unwrap();
+            integrate_with(&mut sys, &mut x, &g, &mut (), method, |_, _, _| {}).unwrap();
             x
         };
         let (a, b) = (run(Method::Rk4), run(Method::Adaptive));
@@ -609,7 +601,7 @@ mod tests {
             let mut sys = Driven::new(-1.0, f64::INFINITY);
             let g = StepGrid::new(0.0, 2.0, h, &[]);
             let mut x = [0.0, 0.0];
-            integrate_with(&mut sys, &mut x, &g, &mut [], Method::Adaptive, |_, _, _, _| {}).unwrap();
+            integrate_with(&mut sys, &mut x, &g, &mut (), Method::Adaptive, |_, _, _| {}).unwrap();
             x[0]
         };
         let fine = run(1e-4);
@@ -627,7 +619,7 @@ mod tests {
         let evaluations = |method| {
             let mut sys = Driven::new(0.0, f64::INFINITY);
             let g = StepGrid::new(0.0, 2.0, 4e-3, &[]);
-            integrate_with(&mut sys, &mut [0.0, 0.0], &g, &mut [], method, |_, _, _, _| {}).unwrap();
+            integrate_with(&mut sys, &mut [0.0, 0.0], &g, &mut (), method, |_, _, _| {}).unwrap();
             sys.evaluations.get()
         };
         let (rk4, default) = (evaluations(Method::Rk4), evaluations(Method::Adaptive));
@@ -651,7 +643,7 @@ mod tests {
         let run = |h: f64| {
             let g = StepGrid::new(0.0, 1.0, h, &[]);
             let mut x = [1.0];
-            integrate_with(&mut Decay, &mut x, &g, &mut [], Method::Rk4, |_, _, _, _| {}).unwrap();
+            integrate_with(&mut Decay, &mut x, &g, &mut (), Method::Rk4, |_, _, _| {}).unwrap();
             (x[0] - (-1.0_f64).exp()).abs()
         };
         let ratio = run(0.1) / run(0.05);
