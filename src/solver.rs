@@ -91,42 +91,73 @@ impl fmt::Display for Diverged {
     }
 }
 
+/// One state-sized vector of the integrator: a `[f64; N]` for a small state (every loop over it
+/// then has a length known to the compiler: unrolled, without bounds checks, without the setup
+/// of a loop of unknown length), a `Vec<f64>` for any state ([`integrate_with`] chooses).
+trait Buffer: AsRef<[f64]> + AsMut<[f64]> {
+    fn zeros(dim: usize) -> Self;
+}
+
+impl<const N: usize> Buffer for [f64; N] {
+    fn zeros(dim: usize) -> Self {
+        debug_assert_eq!(dim, N);
+        [0.0; N]
+    }
+}
+
+impl Buffer for Vec<f64> {
+    fn zeros(dim: usize) -> Self {
+        vec![0.0; dim]
+    }
+}
+
+/// RK4's stages after the first, and the scratch state they are evaluated at.
+struct Stages<B> {
+    k2: B,
+    k3: B,
+    k4: B,
+    stage: B,
+}
+
+impl<B: Buffer> Stages<B> {
+    fn new(dim: usize) -> Self {
+        Self { k2: B::zeros(dim), k3: B::zeros(dim), k4: B::zeros(dim), stage: B::zeros(dim) }
+    }
+
+    /// The other three stages and the update of `x` from `t` to `t + h`, with the first stage
+    /// `k1` evaluated at `(t, x)` ([`integrate_with`]'s is the newest derivative of its Adams
+    /// history).
+    fn finish<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, h: f64, x: &mut [f64], k1: &[f64]) {
+        let (k2, k3, k4, stage) = (self.k2.as_mut(), self.k3.as_mut(), self.k4.as_mut(), self.stage.as_mut());
+        let half = 0.5 * h;
+        axpy(stage, x, half, k1);
+        sys.derivatives(t + half, stage, k2);
+        axpy(stage, x, half, k2);
+        sys.derivatives(t + half, stage, k3);
+        axpy(stage, x, h, k3);
+        sys.derivatives(t + h, stage, k4);
+        let sixth = h / 6.0;
+        for ((((xi, &a), &b), &c), &d) in x.iter_mut().zip(k1).zip(&*k2).zip(&*k3).zip(&*k4) {
+            *xi += sixth * (a + 2.0 * (b + c) + d);
+        }
+    }
+}
+
 /// RK4 scratch space for a state of fixed dimension.
 pub struct Rk4 {
     k1: Vec<f64>,
-    k2: Vec<f64>,
-    k3: Vec<f64>,
-    k4: Vec<f64>,
-    stage: Vec<f64>,
+    stages: Stages<Vec<f64>>,
 }
 
 impl Rk4 {
     pub fn new(dim: usize) -> Self {
-        Self { k1: vec![0.0; dim], k2: vec![0.0; dim], k3: vec![0.0; dim], k4: vec![0.0; dim], stage: vec![0.0; dim] }
+        Self { k1: vec![0.0; dim], stages: Stages::new(dim) }
     }
 
     /// Advances `x` from `t` to `t + h`.
     pub fn step<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, h: f64, x: &mut [f64]) {
-        let mut k1 = std::mem::take(&mut self.k1);
-        sys.derivatives(t, x, &mut k1);
-        self.finish(sys, t, h, x, &k1);
-        self.k1 = k1;
-    }
-
-    /// The other three stages and the update, with the first stage `k1` evaluated at `(t, x)`
-    /// ([`integrate_with`]'s is the newest derivative of its Adams history).
-    fn finish<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, h: f64, x: &mut [f64], k1: &[f64]) {
-        let half = 0.5 * h;
-        axpy(&mut self.stage, x, half, k1);
-        sys.derivatives(t + half, &self.stage, &mut self.k2);
-        axpy(&mut self.stage, x, half, &self.k2);
-        sys.derivatives(t + half, &self.stage, &mut self.k3);
-        axpy(&mut self.stage, x, h, &self.k3);
-        sys.derivatives(t + h, &self.stage, &mut self.k4);
-        let sixth = h / 6.0;
-        for ((((xi, &a), &b), &c), &d) in x.iter_mut().zip(k1).zip(&self.k2).zip(&self.k3).zip(&self.k4) {
-            *xi += sixth * (a + 2.0 * (b + c) + d);
-        }
+        sys.derivatives(t, x, &mut self.k1);
+        self.stages.finish(sys, t, h, x, &self.k1);
     }
 }
 
@@ -184,19 +215,19 @@ const MILNE: f64 = 251.0 / 270.0;
 /// buffer for the next. Every evaluation on the grid (a step's first stage, the Adams step's
 /// check at its end) writes its derivatives into the free buffer; taking them as the newest
 /// swaps it with the discarded f_{n−4}'s, and no derivative is copied.
-struct History {
-    f: [Vec<f64>; 4],
+struct History<B> {
+    f: [B; 4],
     /// Index of f_n in `f`.
     head: usize,
-    free: Vec<f64>,
+    free: B,
     /// How many consecutive derivatives on steps of length `h` are held (0..=4).
     valid: usize,
     h: f64,
 }
 
-impl History {
+impl<B: Buffer> History<B> {
     fn new(dim: usize) -> Self {
-        Self { f: std::array::from_fn(|_| vec![0.0; dim]), head: 0, free: vec![0.0; dim], valid: 0, h: 0.0 }
+        Self { f: std::array::from_fn(|_| B::zeros(dim)), head: 0, free: B::zeros(dim), valid: 0, h: 0.0 }
     }
 
     /// Takes the derivatives in the free buffer as f_n, reached by a step of length `h_prev` (0:
@@ -216,7 +247,7 @@ impl History {
 
     /// f_{n−j}.
     fn at(&self, j: usize) -> &[f64] {
-        &self.f[(self.head + j) % 4]
+        self.f[(self.head + j) % 4].as_ref()
     }
 }
 
@@ -224,17 +255,17 @@ impl History {
 const MAX_BACKOFF: u32 = 8;
 
 /// The Adams step's history and scratch.
-struct Adams {
-    history: History,
-    predicted: Vec<f64>,
+struct Adams<B> {
+    history: History<B>,
+    predicted: B,
     /// Steps still to take by RK4 before the next try, and how many the last refusal set.
     skip: u32,
     backoff: u32,
 }
 
-impl Adams {
+impl<B: Buffer> Adams<B> {
     fn new(dim: usize) -> Self {
-        Self { history: History::new(dim), predicted: vec![0.0; dim], skip: 0, backoff: 0 }
+        Self { history: History::new(dim), predicted: B::zeros(dim), skip: 0, backoff: 0 }
     }
 
     /// Predicts the step of length `h` from `x` to `t_next`, evaluates the model there (the
@@ -257,10 +288,10 @@ impl Adams {
         }
         // Every slice cut to the state's length: the loops know their bounds.
         let n = x.len();
-        let (f, head, k) = (&hist.f, hist.head, &mut hist.free);
-        let at = |j: usize| &f[(head + j) % 4][..n];
+        let (f, head, k) = (&hist.f, hist.head, hist.free.as_mut());
+        let at = |j: usize| &f[(head + j) % 4].as_ref()[..n];
         let (f0, f1, f2, f3) = (at(0), at(1), at(2), at(3));
-        let predicted = &mut self.predicted[..n];
+        let predicted = &mut self.predicted.as_mut()[..n];
         for (((((p, &xi), a), b), c), d) in predicted.iter_mut().zip(&*x).zip(f0).zip(f1).zip(f2).zip(f3) {
             *p = xi + h * (AB4[0] * a + AB4[1] * b + AB4[2] * c + AB4[3] * d);
         }
@@ -397,12 +428,40 @@ pub fn integrate_with<D: Dynamics + ?Sized, R: Recorder + ?Sized>(
     grid: &StepGrid,
     rec: &mut R,
     method: Method,
+    observe: impl FnMut(&D, f64, &[f64]),
+) -> Result<(), Diverged> {
+    assert_eq!(x.len(), sys.dim(), "the state has the model's dimension");
+    // A state of up to 8 values (a synchronous machine, the network island, a converter) is
+    // stepped on arrays of its own size; a larger one on vectors. Same operations either way.
+    match x.len() {
+        1 => steps::<[f64; 1], _, _>(sys, x, grid, rec, method, observe),
+        2 => steps::<[f64; 2], _, _>(sys, x, grid, rec, method, observe),
+        3 => steps::<[f64; 3], _, _>(sys, x, grid, rec, method, observe),
+        4 => steps::<[f64; 4], _, _>(sys, x, grid, rec, method, observe),
+        5 => steps::<[f64; 5], _, _>(sys, x, grid, rec, method, observe),
+        6 => steps::<[f64; 6], _, _>(sys, x, grid, rec, method, observe),
+        7 => steps::<[f64; 7], _, _>(sys, x, grid, rec, method, observe),
+        8 => steps::<[f64; 8], _, _>(sys, x, grid, rec, method, observe),
+        _ => steps::<Vec<f64>, _, _>(sys, x, grid, rec, method, observe),
+    }
+}
+
+/// [`integrate_with`] on buffers `B` of the state's size: the state is stepped in a buffer of
+/// its own and written back to `x` at the end (on failure, the last good state).
+fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
+    sys: &mut D,
+    x_io: &mut [f64],
+    grid: &StepGrid,
+    rec: &mut R,
+    method: Method,
     mut observe: impl FnMut(&D, f64, &[f64]),
 ) -> Result<(), Diverged> {
-    let dim = sys.dim();
-    let mut rk = Rk4::new(dim);
-    let mut adams = Adams::new(dim);
-    let mut good = x.to_vec();
+    let dim = x_io.len();
+    let mut rk = Stages::<B>::new(dim);
+    let mut adams = Adams::<B>::new(dim);
+    let (mut state, mut good) = (B::zeros(dim), B::zeros(dim));
+    state.as_mut().copy_from_slice(x_io);
+    let x = state.as_mut();
     // Whether the history's free buffer and the recorder's row of (t, x) already hold the
     // evaluation at (t, x): an accepted Adams step's.
     let mut evaluated = false;
@@ -416,7 +475,7 @@ pub fn integrate_with<D: Dynamics + ?Sized, R: Recorder + ?Sized>(
     for (n, w) in ts.windows(2).enumerate() {
         let (t, t_next) = (w[0], w[1]);
         if !evaluated {
-            evaluate(sys, t, x, &mut adams.history.free, rec.row(n));
+            evaluate(sys, t, x, adams.history.free.as_mut(), rec.row(n));
         }
         observe(sys, t, x);
         if breaks.next_if(|&&b| b == n).is_some() {
@@ -428,24 +487,24 @@ pub fn integrate_with<D: Dynamics + ?Sized, R: Recorder + ?Sized>(
         evaluated = adaptive && adams.try_step(sys, t_next, h, x, rec.row(n + 1));
         // An accepted Adams step is finite (a non-finite value fails its check); RK4's is checked.
         if !evaluated {
-            good.copy_from_slice(x);
+            good.as_mut().copy_from_slice(x);
             rk.finish(sys, t, h, x, adams.history.at(0));
             if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-                x.copy_from_slice(&good);
+                x_io.copy_from_slice(good.as_ref());
                 return Err(Diverged {
                     t_good_s: t,
                     t_s: t_next,
                     state: sys.state_name(i),
-                    cause: sys.diagnose(t, t_next, x),
+                    cause: sys.diagnose(t, t_next, x_io),
                 });
             }
         }
         // The state before the hook: an accepted prediction is still in `adams.predicted`.
         let unhooked: &[f64] = if evaluated {
-            &adams.predicted
+            adams.predicted.as_ref()
         } else {
-            rk.stage.copy_from_slice(x);
-            &rk.stage
+            rk.stage.as_mut().copy_from_slice(x);
+            rk.stage.as_ref()
         };
         sys.after_step(t_next, x);
         // A clamp that moved the state or a discrete switch breaks the history's smoothness, and
@@ -466,10 +525,11 @@ pub fn integrate_with<D: Dynamics + ?Sized, R: Recorder + ?Sized>(
         let row = rec.row(last);
         // Without a recorder the last point needs no evaluation.
         if !row.is_empty() {
-            sys.derivatives_recorded(ts[last], x, &mut adams.history.free, row);
+            sys.derivatives_recorded(ts[last], x, adams.history.free.as_mut(), row);
         }
     }
     observe(sys, ts[last], x);
+    x_io.copy_from_slice(x);
     Ok(())
 }
 
@@ -561,6 +621,26 @@ mod tests {
         // answer by 1.5e-8.
         assert!(worst < 1e-7 && worst < own / 50.0, "largest difference from RK4: {worst:e} (RK4's own: {own:e})");
         assert!(ad_evals < rk_evals / 2, "{ad_evals} evaluations against RK4's {rk_evals}");
+    }
+
+    /// A small state is stepped on arrays, a large one on vectors: the same operations, so the
+    /// same bits, step by step, through the Adams steps, their refusals and the switch.
+    #[test]
+    fn arrays_and_vectors_step_to_the_same_bits() {
+        let run = |on_arrays: bool| {
+            let mut sys = Driven::new(1.0005, 0.3);
+            let g = StepGrid::new(0.0, 20.0, 1e-3, &[]);
+            let mut x = [0.0, 0.0];
+            let mut out = Vec::new();
+            let observe = |_: &Driven, _: f64, x: &[f64]| out.push([x[0].to_bits(), x[1].to_bits()]);
+            if on_arrays {
+                steps::<[f64; 2], _, _>(&mut sys, &mut x, &g, &mut (), Method::Adaptive, observe).unwrap();
+            } else {
+                steps::<Vec<f64>, _, _>(&mut sys, &mut x, &g, &mut (), Method::Adaptive, observe).unwrap();
+            }
+            (out, sys.evaluations.get())
+        };
+        assert_eq!(run(true), run(false));
     }
 
     /// Without the switch's fingerprint (a model that forgets [`Dynamics::discrete_state`]) the
