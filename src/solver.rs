@@ -350,9 +350,7 @@ impl StepGrid {
         let mut breaks = Vec::with_capacity(cuts.len());
         for &b in &cuts {
             let n = ((b - a) / step - 1e-9).ceil().max(1.0) as usize;
-            for i in 1..n {
-                times.push(a + (b - a) * i as f64 / n as f64);
-            }
+            times.extend((1..n).map(|i| a + (b - a) * i as f64 / n as f64));
             breaks.push(times.len());
             times.push(b);
             a = b;
