@@ -199,10 +199,30 @@ pub fn fit_interpolant(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<LineFit> 
 }
 
 /// Median of the sample steps, s (the sample period of a recorder, robust to gaps); 0 for fewer
-/// than two samples.
+/// than two samples. The value [`median_in_place`] gives on the steps, selected among their
+/// [`total_order_key`]s: integers that compare as [`f64::total_cmp`] does, in one instruction.
 pub fn median_step(t: &[f64]) -> f64 {
-    let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    median_in_place(&mut dt).unwrap_or(0.0)
+    let mut keys: Vec<i64> = t.windows(2).map(|w| total_order_key(w[1] - w[0])).collect();
+    if keys.is_empty() {
+        return 0.0;
+    }
+    let k = keys.len() / 2;
+    let (_, m, _) = keys.select_nth_unstable(k);
+    from_total_order_key(*m)
+}
+
+/// The bits of `v` as an integer ordered as [`f64::total_cmp`] orders the values (the
+/// transformation `total_cmp` itself applies): one value per key, and back by
+/// [`from_total_order_key`].
+fn total_order_key(v: f64) -> i64 {
+    let bits = i64::from_ne_bytes(v.to_bits().to_ne_bytes());
+    // A negative value's magnitude bits are flipped, so that a larger magnitude orders lower.
+    bits ^ ((bits >> 63) & i64::MAX)
+}
+
+/// The value of a [`total_order_key`] (the transformation is its own inverse).
+fn from_total_order_key(key: i64) -> f64 {
+    f64::from_bits(u64::from_ne_bytes((key ^ ((key >> 63) & i64::MAX)).to_ne_bytes()))
 }
 
 /// Median of the values (the upper one of an even count), reordering them; `None` when empty.
@@ -265,6 +285,40 @@ pub fn solve_dense(a: &mut [f64], b: &mut [f64], n: usize) -> Option<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The median step is the one `median_in_place` selects among the steps, to the bit: on a
+    /// step grid's rounded steps, on steps of both signs, zeros of both signs, infinities and NaNs.
+    #[test]
+    fn the_median_step_is_the_median_of_the_steps_to_the_bit() {
+        let reference = |t: &[f64]| {
+            let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+            median_in_place(&mut dt).unwrap_or(0.0)
+        };
+        let grid: Vec<f64> = (0..=10_000).map(|i| 10.0 * f64::from(i) / 10_000.0).collect();
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let specials = [0.0, -0.0, 1.0, -1.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN, 5e-324];
+        for n in [0, 1, 2, 3, 4, 7, 64, 1001] {
+            let t: Vec<f64> = (0..n)
+                .map(|_| {
+                    let r = next();
+                    if r % 5 == 0 {
+                        specials[(r >> 8) as usize % specials.len()]
+                    } else {
+                        f64::from_bits(r >> 2) * if r & 2 == 0 { 1.0 } else { -1.0 }
+                    }
+                })
+                .collect();
+            assert_eq!(median_step(&t).to_bits(), reference(&t).to_bits(), "{n} samples");
+        }
+        assert_eq!(median_step(&grid).to_bits(), reference(&grid).to_bits());
+        assert_eq!(median_step(&[1.0]), 0.0);
+    }
 
     /// The walking interpolator gives `interpolate`'s number, to the bit, for queries in order
     /// (on samples, between them, before and after the record), after a query that goes back,
