@@ -54,19 +54,19 @@ impl fmt::Display for TraceError {
 
 impl std::error::Error for TraceError {}
 
-/// Whether every value is finite: v·0 is ±0 for a finite v and NaN otherwise, summed in four
-/// independent lanes (no branch, no chain from one value to the next: the loop vectorises). The
-/// row of a failure is searched for only then.
+/// Whether every value is finite: v·0 is ±0 for a finite v and NaN otherwise, summed in eight
+/// independent lanes (no branch, no chain from one value to the next: the loop vectorises, lane
+/// i taking the values at i mod 8). The row of a failure is searched for only then.
 fn all_finite(values: &[f64]) -> bool {
-    let mut lanes = [0.0_f64; 4];
-    let chunks = values.chunks_exact(4);
+    let mut lanes = [0.0_f64; 8];
+    let chunks = values.chunks_exact(8);
     let tail = chunks.remainder().iter().fold(0.0, |a, v| a + v * 0.0);
     for c in chunks {
         for (lane, v) in lanes.iter_mut().zip(c) {
             *lane += v * 0.0;
         }
     }
-    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail == 0.0
+    lanes.iter().sum::<f64>() + tail == 0.0
 }
 
 fn check_channel(name: &str, values: &[f64], n: usize) -> Result<(), TraceError> {
@@ -88,10 +88,12 @@ impl Trace {
             return Err(TraceError::TooShort { samples: n });
         }
         check_channel(ch::TIME_S, &time_s, n)?;
-        for row in 1..n {
-            if time_s[row] <= time_s[row - 1] {
-                return Err(TraceError::TimeNotIncreasing { row, previous_s: time_s[row - 1], time_s: time_s[row] });
-            }
+        // Counted over the whole column (no branch: the loop vectorises); the row is searched
+        // for only then.
+        let (later, earlier) = (&time_s[1..], &time_s[..n - 1]);
+        if later.iter().zip(earlier).filter(|(t, before)| t <= before).count() > 0 {
+            let row = 1 + later.iter().zip(earlier).position(|(t, before)| t <= before).unwrap_or_default();
+            return Err(TraceError::TimeNotIncreasing { row, previous_s: time_s[row - 1], time_s: time_s[row] });
         }
         check_channel(ch::FREQUENCY_HZ, &frequency_hz, n)?;
         check_channel(ch::POWER_MW, &power_mw, n)?;
@@ -229,7 +231,7 @@ mod tests {
     #[test]
     fn the_finiteness_check_finds_every_non_finite_value_and_only_those() {
         let finite = [0.0, -0.0, f64::MAX, f64::MIN, f64::MIN_POSITIVE, 5e-324, -1.0];
-        for n in [1, 3, 4, 5, 8, 11] {
+        for n in [1, 3, 4, 5, 8, 11, 16, 19] {
             let v: Vec<f64> = (0..n).map(|i| finite[i % finite.len()]).collect();
             assert!(all_finite(&v), "{v:?}");
             for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
