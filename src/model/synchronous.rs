@@ -239,17 +239,18 @@ impl super::BusUnit for SyncMachine {
         let p_m = self.mechanical_power(x);
         let p_damp = self.damping_power(x, nu_g);
         let p_e = self.synchronous_power(x) + p_damp;
-        dx[DELTA] = self.p.omega0 * (x[NU] - nu_g);
-        dx[NU] = rotor::acceleration(self.p.tau_m_s, x[NU], p_m, p_e);
+        // Written a slice at a time: one bounds check each.
+        dx[..2]
+            .copy_from_slice(&[self.p.omega0 * (x[NU] - nu_g), rotor::acceleration(self.p.tau_m_s, x[NU], p_m, p_e)]);
+        let pb = bases.power_mw;
+        extra[..4].copy_from_slice(&[
+            x[DELTA].to_degrees(),
+            p_m * pb,
+            p_damp * pb,
+            rotor::kinetic_energy_pu_s(self.p.tau_m_s, x[NU]) * pb,
+        ]);
         if self.p.model == MachineModel::OneAxis {
             dx[EQ] = (self.excitation - x[EQ] - (self.p.x_d - self.p.x_transient) * self.i_d(x)) / self.p.t_d0_s;
-        }
-        let pb = bases.power_mw;
-        extra[0] = x[DELTA].to_degrees();
-        extra[1] = p_m * pb;
-        extra[2] = p_damp * pb;
-        extra[3] = rotor::kinetic_energy_pu_s(self.p.tau_m_s, x[NU]) * pb;
-        if self.p.model == MachineModel::OneAxis {
             extra[4] = x[EQ];
         }
         p_e
