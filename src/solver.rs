@@ -91,16 +91,19 @@ impl fmt::Display for Diverged {
     }
 }
 
-/// One state-sized vector of the integrator: a `[f64; N]` for a small state (every loop over it
-/// then has a length known to the compiler: unrolled, without bounds checks, without the setup
-/// of a loop of unknown length), a `Vec<f64>` for any state ([`integrate_with`] chooses).
+/// One state-sized vector of the integrator: a `[f64; N]` with N at least the state's length
+/// (every loop over it then has a length known to the compiler: unrolled or vectorised without
+/// bounds checks, alias checks or a remainder), a `Vec<f64>` of the state's length for any state
+/// ([`integrate_with`] chooses). The loops run over the whole buffer; the values past the state
+/// stay zero (each step maps zeros to zeros, and they pass the Adams check), and the model is
+/// only ever handed the state's part.
 trait Buffer: AsRef<[f64]> + AsMut<[f64]> {
     fn zeros(dim: usize) -> Self;
 }
 
 impl<const N: usize> Buffer for [f64; N] {
     fn zeros(dim: usize) -> Self {
-        debug_assert_eq!(dim, N);
+        debug_assert!(dim <= N);
         [0.0; N]
     }
 }
@@ -117,11 +120,13 @@ struct Stages<B> {
     k3: B,
     k4: B,
     stage: B,
+    /// The state's length (the buffers may be longer, see [`Buffer`]).
+    dim: usize,
 }
 
 impl<B: Buffer> Stages<B> {
     fn new(dim: usize) -> Self {
-        Self { k2: B::zeros(dim), k3: B::zeros(dim), k4: B::zeros(dim), stage: B::zeros(dim) }
+        Self { k2: B::zeros(dim), k3: B::zeros(dim), k4: B::zeros(dim), stage: B::zeros(dim), dim }
     }
 
     /// The other three stages and the update of `x` from `t` to `t + h`, with the first stage
@@ -129,13 +134,14 @@ impl<B: Buffer> Stages<B> {
     /// history).
     fn finish<D: Dynamics + ?Sized>(&mut self, sys: &D, t: f64, h: f64, x: &mut [f64], k1: &[f64]) {
         let (k2, k3, k4, stage) = (self.k2.as_mut(), self.k3.as_mut(), self.k4.as_mut(), self.stage.as_mut());
+        let d = self.dim;
         let half = 0.5 * h;
         axpy(stage, x, half, k1);
-        sys.derivatives(t + half, stage, k2);
+        sys.derivatives(t + half, &stage[..d], &mut k2[..d]);
         axpy(stage, x, half, k2);
-        sys.derivatives(t + half, stage, k3);
+        sys.derivatives(t + half, &stage[..d], &mut k3[..d]);
         axpy(stage, x, h, k3);
-        sys.derivatives(t + h, stage, k4);
+        sys.derivatives(t + h, &stage[..d], &mut k4[..d]);
         let sixth = h / 6.0;
         for ((((xi, &a), &b), &c), &d) in x.iter_mut().zip(k1).zip(&*k2).zip(&*k3).zip(&*k4) {
             *xi += sixth * (a + 2.0 * (b + c) + d);
@@ -258,6 +264,8 @@ const MAX_BACKOFF: u32 = 8;
 struct Adams<B> {
     history: History<B>,
     predicted: B,
+    /// The state's length (the buffers may be longer, see [`Buffer`]).
+    dim: usize,
     /// Steps still to take by RK4 before the next try, and how many the last refusal set.
     skip: u32,
     backoff: u32,
@@ -265,7 +273,7 @@ struct Adams<B> {
 
 impl<B: Buffer> Adams<B> {
     fn new(dim: usize) -> Self {
-        Self { history: History::new(dim), predicted: B::zeros(dim), skip: 0, backoff: 0 }
+        Self { history: History::new(dim), predicted: B::zeros(dim), dim, skip: 0, backoff: 0 }
     }
 
     /// Predicts the step of length `h` from `x` to `t_next`, evaluates the model there (the
@@ -286,7 +294,7 @@ impl<B: Buffer> Adams<B> {
             self.skip -= 1;
             return false;
         }
-        // Every slice cut to the state's length: the loops know their bounds.
+        // Every slice cut to the buffers' length: the loops know their bounds.
         let n = x.len();
         let (f, head, k) = (&hist.f, hist.head, hist.free.as_mut());
         let at = |j: usize| &f[(head + j) % 4].as_ref()[..n];
@@ -295,7 +303,8 @@ impl<B: Buffer> Adams<B> {
         for (((((p, &xi), a), b), c), d) in predicted.iter_mut().zip(&*x).zip(f0).zip(f1).zip(f2).zip(f3) {
             *p = xi + h * (AB4[0] * a + AB4[1] * b + AB4[2] * c + AB4[3] * d);
         }
-        evaluate(sys, t_next, predicted, k, row);
+        let d = self.dim;
+        evaluate(sys, t_next, &predicted[..d], &mut k[..d], row);
         // Corrector − predictor is (9h/24)·(f_{n+1} − 4f_n + 6f_{n−1} − 4f_{n−2} + f_{n−3}), the
         // AM4 and AB4 weights subtracted: the fourth difference of the derivatives, without the
         // cancellation of x in (x + …) − (x + …).
@@ -429,8 +438,9 @@ pub fn integrate_with<D: Dynamics + ?Sized, R: Recorder + ?Sized>(
     observe: impl FnMut(&D, f64, &[f64]),
 ) -> Result<(), Diverged> {
     assert_eq!(x.len(), sys.dim(), "the state has the model's dimension");
-    // A state of up to 8 values (a synchronous machine, the network island, a converter) is
-    // stepped on arrays of its own size; a larger one on vectors. Same operations either way.
+    // A state of up to 8 values is stepped on arrays of its own size, one of up to 32 on arrays
+    // of the next multiple of 8 (zeros past the state); a larger one on vectors. The same
+    // operations on the state's values either way.
     match x.len() {
         1 => steps::<[f64; 1], _, _>(sys, x, grid, rec, method, observe),
         2 => steps::<[f64; 2], _, _>(sys, x, grid, rec, method, observe),
@@ -440,12 +450,15 @@ pub fn integrate_with<D: Dynamics + ?Sized, R: Recorder + ?Sized>(
         6 => steps::<[f64; 6], _, _>(sys, x, grid, rec, method, observe),
         7 => steps::<[f64; 7], _, _>(sys, x, grid, rec, method, observe),
         8 => steps::<[f64; 8], _, _>(sys, x, grid, rec, method, observe),
+        9..=16 => steps::<[f64; 16], _, _>(sys, x, grid, rec, method, observe),
+        17..=24 => steps::<[f64; 24], _, _>(sys, x, grid, rec, method, observe),
+        25..=32 => steps::<[f64; 32], _, _>(sys, x, grid, rec, method, observe),
         _ => steps::<Vec<f64>, _, _>(sys, x, grid, rec, method, observe),
     }
 }
 
-/// [`integrate_with`] on buffers `B` of the state's size: the state is stepped in a buffer of
-/// its own and written back to `x` at the end (on failure, the last good state).
+/// [`integrate_with`] on buffers `B` (see [`Buffer`]): the state is stepped in a buffer of its
+/// own and written back to `x` at the end (on failure, the last good state).
 fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
     sys: &mut D,
     x_io: &mut [f64],
@@ -458,7 +471,7 @@ fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
     let mut rk = Stages::<B>::new(dim);
     let mut adams = Adams::<B>::new(dim);
     let (mut state, mut good) = (B::zeros(dim), B::zeros(dim));
-    state.as_mut().copy_from_slice(x_io);
+    state.as_mut()[..dim].copy_from_slice(x_io);
     let x = state.as_mut();
     // Whether the history's free buffer and the recorder's row of (t, x) already hold the
     // evaluation at (t, x): an accepted Adams step's.
@@ -473,9 +486,9 @@ fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
     for (n, w) in ts.windows(2).enumerate() {
         let (t, t_next) = (w[0], w[1]);
         if !evaluated {
-            evaluate(sys, t, x, adams.history.free.as_mut(), rec.row(n));
+            evaluate(sys, t, &x[..dim], &mut adams.history.free.as_mut()[..dim], rec.row(n));
         }
-        observe(sys, t, x);
+        observe(sys, t, &x[..dim]);
         if breaks.next_if(|&&b| b == n).is_some() {
             h_prev = 0.0;
         }
@@ -488,7 +501,7 @@ fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
             good.as_mut().copy_from_slice(x);
             rk.finish(sys, t, h, x, adams.history.at(0));
             if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-                x_io.copy_from_slice(good.as_ref());
+                x_io.copy_from_slice(&good.as_ref()[..dim]);
                 return Err(Diverged {
                     t_good_s: t,
                     t_s: t_next,
@@ -504,7 +517,7 @@ fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
             rk.stage.as_mut().copy_from_slice(x);
             rk.stage.as_ref()
         };
-        sys.after_step(t_next, x);
+        sys.after_step(t_next, &mut x[..dim]);
         // A clamp that moved the state or a discrete switch breaks the history's smoothness, and
         // the evaluation at the prediction no longer describes the state observed. (Bit by bit,
         // without an early exit: the comparison vectorises.)
@@ -523,11 +536,11 @@ fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
         let row = rec.row(last);
         // Without a recorder the last point needs no evaluation.
         if !row.is_empty() {
-            sys.derivatives_recorded(ts[last], x, adams.history.free.as_mut(), row);
+            sys.derivatives_recorded(ts[last], &x[..dim], &mut adams.history.free.as_mut()[..dim], row);
         }
     }
-    observe(sys, ts[last], x);
-    x_io.copy_from_slice(x);
+    observe(sys, ts[last], &x[..dim]);
+    x_io.copy_from_slice(&x[..dim]);
     Ok(())
 }
 
@@ -621,24 +634,29 @@ mod tests {
         assert!(ad_evals < rk_evals / 2, "{ad_evals} evaluations against RK4's {rk_evals}");
     }
 
-    /// A small state is stepped on arrays, a large one on vectors: the same operations, so the
-    /// same bits, step by step, through the Adams steps, their refusals and the switch.
+    /// A state is stepped on arrays of its size, on longer arrays (zeros past it) or on vectors:
+    /// the same operations on its values, so the same bits, step by step, through the Adams
+    /// steps, their refusals and the switch.
     #[test]
-    fn arrays_and_vectors_step_to_the_same_bits() {
-        let run = |on_arrays: bool| {
+    fn arrays_padded_arrays_and_vectors_step_to_the_same_bits() {
+        let run = |storage: usize| {
             let mut sys = Driven::new(1.0005, 0.3);
             let g = StepGrid::new(0.0, 20.0, 1e-3, &[]);
             let mut x = [0.0, 0.0];
             let mut out = Vec::new();
-            let observe = |_: &Driven, _: f64, x: &[f64]| out.push([x[0].to_bits(), x[1].to_bits()]);
-            if on_arrays {
-                steps::<[f64; 2], _, _>(&mut sys, &mut x, &g, &mut (), Method::Adaptive, observe).unwrap();
-            } else {
-                steps::<Vec<f64>, _, _>(&mut sys, &mut x, &g, &mut (), Method::Adaptive, observe).unwrap();
+            let observe = |_: &Driven, _: f64, x: &[f64]| out.push(x.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+            let method = Method::Adaptive;
+            match storage {
+                2 => steps::<[f64; 2], _, _>(&mut sys, &mut x, &g, &mut (), method, observe),
+                8 => steps::<[f64; 8], _, _>(&mut sys, &mut x, &g, &mut (), method, observe),
+                _ => steps::<Vec<f64>, _, _>(&mut sys, &mut x, &g, &mut (), method, observe),
             }
-            (out, sys.evaluations.get())
+            .unwrap();
+            (out, sys.evaluations.get(), x)
         };
-        assert_eq!(run(true), run(false));
+        let on_vectors = run(0);
+        assert_eq!(run(2), on_vectors);
+        assert_eq!(run(8), on_vectors);
     }
 
     /// Without the switch's fingerprint (a model that forgets [`Dynamics::discrete_state`]) the
