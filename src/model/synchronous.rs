@@ -236,9 +236,11 @@ impl super::BusUnit for SyncMachine {
         bases: super::Bases,
         extra: &mut [f64],
     ) -> f64 {
+        // The sine first: little is live across its call.
+        let p_sync = self.synchronous_power(x);
         let p_m = self.mechanical_power(x);
         let p_damp = self.damping_power(x, nu_g);
-        let p_e = self.synchronous_power(x) + p_damp;
+        let p_e = p_sync + p_damp;
         // Written a slice at a time: one bounds check each.
         dx[..2]
             .copy_from_slice(&[self.p.omega0 * (x[NU] - nu_g), rotor::acceleration(self.p.tau_m_s, x[NU], p_m, p_e)]);
