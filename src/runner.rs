@@ -151,7 +151,8 @@ pub fn simulate_model_with(
     step_s: f64,
     method: Method,
 ) -> std::result::Result<Trace, SimulationFailure> {
-    let grid = StepGrid::new(profile.start_s(), profile.end_s(), step_s, &profile.breakpoints());
+    let lay_grid = || StepGrid::new(profile.start_s(), profile.end_s(), step_s, &profile.breakpoints());
+    let grid = lay_grid();
     let names = model.channel_names();
     let n = grid.len();
     let mut rec = TraceRecorder::new(ROW_HEAD + names.len(), n);
@@ -162,22 +163,23 @@ pub fn simulate_model_with(
     let (f, p, s) =
         (columns.next().unwrap_or_default(), columns.next().unwrap_or_default(), columns.next().unwrap_or_default());
     let extra = columns;
-    // Every grid point is a sample: the time column is the grid's.
-    let times = grid.times();
-    let not_finite = |e: TraceError| match e {
-        TraceError::NotFinite { channel, row } => SimulationFailure {
-            t_s: times[row],
-            message: format!(
-                "the simulation produced a non-finite `{channel}` at t = {} s (the model left its range of \
-                 validity)",
-                num(times[row])
-            ),
-        },
-        other => SimulationFailure { t_s: times[0], message: other.to_string() },
+    // Every grid point is a sample: the trace takes the grid's times, and a failure's message
+    // lays the grid again to name the time of its sample.
+    let not_finite = |e: TraceError| {
+        let t_s = |row: usize| lay_grid().times()[row];
+        match e {
+            TraceError::NotFinite { channel, row } => SimulationFailure {
+                t_s: t_s(row),
+                message: format!(
+                    "the simulation produced a non-finite `{channel}` at t = {} s (the model left its range of \
+                     validity)",
+                    num(t_s(row))
+                ),
+            },
+            other => SimulationFailure { t_s: t_s(0), message: other.to_string() },
+        }
     };
-    let mut t = spare_column(n);
-    t.extend_from_slice(times);
-    let mut trace = Trace::new(t, f, p).map_err(not_finite)?;
+    let mut trace = Trace::new(grid.into_times(), f, p).map_err(not_finite)?;
     // A converter has no rotor: its trace has no speed column.
     if model.has_speed() {
         trace = trace.with_speed(s).map_err(not_finite)?;
@@ -1181,6 +1183,45 @@ fn score_with(req: &ScoreRequest, read: impl FnOnce(&Bases) -> Result<import::Im
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A recorded signal that stops being finite (the states still are) fails the simulation at
+    /// the time of its first non-finite sample: the trace took the grid's times, and the message
+    /// names the grid's time of that sample.
+    #[test]
+    fn a_non_finite_recorded_signal_is_reported_at_its_sample_time() {
+        struct Flat;
+        impl crate::solver::Dynamics for Flat {
+            fn dim(&self) -> usize {
+                1
+            }
+            fn derivatives(&self, _t: f64, _x: &[f64], dx: &mut [f64]) {
+                dx[0] = 0.0;
+            }
+            fn derivatives_recorded(&self, t: f64, _x: &[f64], dx: &mut [f64], row: &mut [f64]) {
+                dx[0] = 0.0;
+                row.copy_from_slice(&[if t > 1.5 { f64::NAN } else { 50.0 }, 0.0, 0.0]);
+            }
+        }
+        impl CaseModel for Flat {
+            fn initial_state(&self) -> Vec<f64> {
+                vec![0.0]
+            }
+            fn channel_names(&self) -> Vec<&'static str> {
+                Vec::new()
+            }
+        }
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("test-profiles/profiles/rocof-2hz-1s.toml");
+        let profile = ProfileFile::load(&path).unwrap();
+        let grid = StepGrid::new(profile.start_s(), profile.end_s(), 1e-3, &profile.breakpoints());
+        let first_nan = grid.times().iter().copied().find(|&t| t > 1.5).unwrap();
+        let failure = simulate_model_with(&mut Flat, &profile, 1e-3, Method::default()).unwrap_err();
+        assert_eq!(failure.t_s, first_nan);
+        assert!(
+            failure.message.contains(&format!("`frequency_hz` at t = {} s", num(first_nan))),
+            "{}",
+            failure.message
+        );
+    }
 
     fn trace(n: usize, channels: usize) -> Trace {
         let col = |k: f64| (0..n).map(|i| k + i as f64).collect::<Vec<_>>();

@@ -372,6 +372,11 @@ impl StepGrid {
         &self.times
     }
 
+    /// The times, moved out of the grid (no copy): a trace's time column.
+    pub fn into_times(self) -> Vec<f64> {
+        self.times
+    }
+
     pub fn len(&self) -> usize {
         self.times.len()
     }
