@@ -112,13 +112,29 @@ impl TraceRecorder {
         }
     }
 
-    /// Moves the first `rows` rows of the block into the columns (out of line, so that
-    /// [`Recorder::row`] is small enough to be inlined into the integrator's step).
+    /// Moves the first `rows` rows of the block into the columns, two columns a pass over the
+    /// rows: both grown first, each row's two values are read together and written in place (a
+    /// third of the instructions of a column at a time), the last column alone when the width is
+    /// odd. Out of line, so that [`Recorder::row`] is small enough to be inlined into the
+    /// integrator's step.
     #[inline(never)]
     fn flush(&mut self, rows: usize) {
-        let block = &self.block[..rows * self.width];
-        for (j, col) in self.columns.iter_mut().enumerate() {
-            col.extend(block.chunks_exact(self.width).map(|r| r[j]));
+        let w = self.width;
+        let block = &self.block[..rows * w];
+        for (pair, cols) in self.columns.chunks_mut(2).enumerate() {
+            let j = 2 * pair;
+            match cols {
+                [a, b] => {
+                    let at = a.len();
+                    a.resize(at + rows, 0.0);
+                    b.resize(at + rows, 0.0);
+                    for ((a, b), r) in a[at..].iter_mut().zip(&mut b[at..]).zip(block.chunks_exact(w)) {
+                        (*a, *b) = (r[j], r[j + 1]);
+                    }
+                }
+                [a] => a.extend(block.chunks_exact(w).map(|r| r[j])),
+                _ => unreachable!("chunks of at most two columns"),
+            }
         }
     }
 
