@@ -241,13 +241,14 @@ impl<B: Buffer> History<B> {
     fn push(&mut self, h_prev: f64) {
         self.head = (self.head + 3) % 4;
         std::mem::swap(&mut self.f[self.head], &mut self.free);
-        if !(h_prev > 0.0) || self.valid == 0 {
+        // The usual case first: one more step of the same length.
+        if h_prev > 0.0 && self.valid > 1 && !((h_prev - self.h).abs() > 1e-9 * self.h) {
+            self.valid = (self.valid + 1).min(4);
+        } else if !(h_prev > 0.0) || self.valid == 0 {
             self.valid = 1;
-        } else if self.valid == 1 || (h_prev - self.h).abs() > 1e-9 * self.h {
+        } else {
             self.h = h_prev;
             self.valid = 2;
-        } else {
-            self.valid = (self.valid + 1).min(4);
         }
     }
 
@@ -483,7 +484,9 @@ fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
     let mut evaluated = false;
     // Length of the step that reached x with the history still smooth (0: start it again).
     let mut h_prev = 0.0;
-    let mut breaks = grid.breaks.iter().peekable();
+    // The grid points that are breakpoints, ascending, and the next of them (usize::MAX: none).
+    let mut breaks = grid.breaks.iter().copied();
+    let mut next_break = breaks.next().unwrap_or(usize::MAX);
     // The model's discrete state as the last post-step hook left it (only the hook switches it).
     let mut fingerprint = sys.discrete_state();
     let ts = grid.times();
@@ -494,8 +497,9 @@ fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
             evaluate(sys, t, &x[..dim], &mut adams.history.free.as_mut()[..dim], rec.row(n));
         }
         observe(sys, t, &x[..dim]);
-        if breaks.next_if(|&&b| b == n).is_some() {
+        if n == next_break {
             h_prev = 0.0;
+            next_break = breaks.next().unwrap_or(usize::MAX);
         }
         let h = t_next - t;
         // The evaluation at (t, x) becomes f_n: the first RK stage, and the Adams step's newest.
