@@ -159,8 +159,9 @@ struct Series {
     /// Row `j` of the basis (the highest degree's `D + 1` columns, then zeros): fixed-size rows
     /// keep every loop over them unrolled.
     q: Vec<[f64; MAX_POWERS]>,
-    /// `q_k·x`, and `|x⊥|²` of the part of `x` outside the whole basis (from its residuals).
+    /// `q_k·x`, the part `x⊥` of `x` outside the whole basis (its residuals on it) and `|x⊥|²`.
     qx: [f64; MAX_POWERS],
+    x_perp: Vec<f64>,
     x_out: f64,
 }
 
@@ -202,8 +203,9 @@ impl Series {
         for (k, c) in cols.iter().enumerate() {
             qx[k] = dot(c, &x);
         }
-        let x_out = x.iter().zip(&q).map(|(&xj, row)| (xj - dot4(row, &qx)).powi(2)).sum();
-        Self { x, dt, q, qx, x_out }
+        let x_perp: Vec<f64> = x.iter().zip(&q).map(|(&xj, row)| xj - dot4(row, &qx)).collect();
+        let x_out = x_perp.iter().map(|v| v.powi(2)).sum();
+        Self { x, dt, q, qx, x_perp, x_out }
     }
 
     fn len(&self) -> usize {
@@ -291,6 +293,54 @@ impl Sums {
         let rss = x_out - (a * b0 + b * b1);
         // Below zero only by rounding, on a fit that leaves nothing.
         (a.is_finite() && b.is_finite() && rss.is_finite()).then_some(([a, b], rss.max(0.0)))
+    }
+}
+
+/// The least share `|c⊥|²/|c|²` of a column outside the basis for which [`OnePass`] takes its
+/// products from differences: their rounding is about 1e-15 of `|x|²` over that share (3e-11 at
+/// 3.6e-5, the least share on the 800 000 candidates of 7 200 test fits), so at this share at most
+/// 1e-10 of `|x|²` in a candidate's residual.
+const WELL_OUTSIDE: f64 = 1e-5;
+
+/// The sums of [`Sums`] from one pass over the rows: the coordinates of `c` and `d` on the basis
+/// and their products with each other and with `x⊥`. The outside parts' products follow from
+/// `c⊥·d⊥ = c·d − qc·qd` and `c⊥·x = c·x⊥`; the first loses the digits of a column close to the
+/// background (what [`Sums::of`] avoids), so there are none where `|c⊥|²` or `|d⊥|²` is below
+/// [`WELL_OUTSIDE`] of its column's square. Only the grid ranks candidates by these; a fit's own
+/// coefficients and residuals come from [`Sums::of`] and its rows.
+#[derive(Default)]
+struct OnePass {
+    qc: [f64; MAX_POWERS],
+    qd: [f64; MAX_POWERS],
+    cc: f64,
+    cd: f64,
+    dd: f64,
+    cx: f64,
+    dx: f64,
+}
+
+impl OnePass {
+    /// Adds a row: its basis values, `x⊥` and the columns' values there.
+    #[inline]
+    fn add(&mut self, row: &[f64; MAX_POWERS], x_perp: f64, c: f64, d: f64) {
+        for (k, &v) in row.iter().enumerate() {
+            self.qc[k] += v * c;
+            self.qd[k] += v * d;
+        }
+        self.cc += c * c;
+        self.cd += c * d;
+        self.dd += d * d;
+        self.cx += c * x_perp;
+        self.dx += d * x_perp;
+    }
+
+    /// The products of the parts outside the basis, where both columns stand far enough from it.
+    fn sums(&self) -> Option<Sums> {
+        let (qc, qd) = (&self.qc, &self.qd);
+        let cc = self.cc - dot4(qc, qc);
+        let dd = self.dd - dot4(qd, qd);
+        let well = cc >= WELL_OUTSIDE * self.cc && dd >= WELL_OUTSIDE * self.dd;
+        well.then(|| Sums { qc: *qc, qd: *qd, cc, cd: self.cd - dot4(qc, qd), dd, cx: self.cx, dx: self.dx })
     }
 }
 
@@ -481,29 +531,19 @@ fn minimise(
 
 /// The start of the search for each background degree `1..=max_degree` (index `degree − 1`): the
 /// best (σ, ω) of a grid over frequency and damping and its residual sum of squares. Each
-/// candidate's columns are computed once (its cosine and sine once for the three dampings), and
-/// one pass over them gives every background's fit.
+/// frequency's cosine and sine are computed once for the three dampings, and one pass over them
+/// under each envelope gives every background's fit ([`damped_sums`]).
 fn sinusoid_grid(s: &Series, max_degree: usize, omega_lo: f64, omega_hi: f64) -> Vec<([f64; 2], f64)> {
     let mut best = vec![([0.0, omega_lo], f64::INFINITY); max_degree];
-    let (n, dt) = (s.len(), s.dt);
     let mut wave = Columns::default();
     let mut damped = Columns::default();
-    let mut envelope = Vec::new();
     let steps = 40;
     for i in 0..=steps {
         let omega = omega_lo * (omega_hi / omega_lo).powf(f64::from(i) / f64::from(steps));
-        wave.sinusoid(n, dt, 0.0, omega);
+        wave.sinusoid(s.len(), s.dt, 0.0, omega);
         for zeta in [0.05, 0.2, 0.45] {
             let p = [zeta / (1.0_f64 - zeta * zeta).sqrt() * omega, omega];
-            exponential(&mut envelope, n, dt, p[0]);
-            damped.c.resize(n, 0.0);
-            damped.d.resize(n, 0.0);
-            for (((c, d), &e), (&cos, &sin)) in
-                damped.c.iter_mut().zip(damped.d.iter_mut()).zip(&envelope).zip(wave.c.iter().zip(&wave.d))
-            {
-                (*c, *d) = (e * cos, e * sin);
-            }
-            let sums = Sums::of(s, &damped.c, &damped.d);
+            let sums = damped_sums(s, &wave, p[0], &mut damped);
             for (degree, best) in (1..=max_degree).zip(best.iter_mut()) {
                 let r = sums.solve(s, degree).map_or(f64::INFINITY, |(_, rss)| rss);
                 if r < best.1 {
@@ -513,6 +553,30 @@ fn sinusoid_grid(s: &Series, max_degree: usize, omega_lo: f64, omega_hi: f64) ->
         }
     }
     best
+}
+
+/// The sums of the columns `e^{−σt}·wave` (the wave: `cos ωt`, `sin ωt`): one pass ([`OnePass`])
+/// that forms them row by row, the envelope by the blocks of [`exponential`] (the same numbers);
+/// where that pass has none, the columns into `damped` and the two passes of [`Sums::of`].
+fn damped_sums(s: &Series, wave: &Columns, sigma: f64, damped: &mut Columns) -> Sums {
+    let z = (-sigma * s.dt).exp();
+    let mut one = OnePass::default();
+    let waves = wave.c.chunks(RESYNC).zip(wave.d.chunks(RESYNC));
+    let rows = s.q.chunks(RESYNC).zip(s.x_perp.chunks(RESYNC));
+    for (b, ((cos, sin), (q, x_perp))) in waves.zip(rows).enumerate() {
+        let mut e = (-sigma * (b * RESYNC) as f64 * s.dt).exp();
+        for ((&cos, &sin), (row, &xp)) in cos.iter().zip(sin).zip(q.iter().zip(x_perp)) {
+            one.add(row, xp, e * cos, e * sin);
+            e *= z;
+        }
+    }
+    one.sums().unwrap_or_else(|| {
+        exponential(&mut damped.c, s.len(), s.dt, sigma);
+        damped.d.clear();
+        damped.d.extend(damped.c.iter().zip(&wave.d).map(|(e, sin)| e * sin));
+        damped.c.iter_mut().zip(&wave.c).for_each(|(e, cos)| *e *= cos);
+        Sums::of(s, &damped.c, &damped.d)
+    })
 }
 
 /// The best damped sinusoid on the background of `degree` from the grid's start `grid`, refined by
