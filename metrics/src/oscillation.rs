@@ -4,9 +4,11 @@
 //! polynomial background plus one damped sinusoid, `Σ c_k·u^k + e^{−σt}(a·cos ωt + b·sin ωt)`.
 //! For each (σ, ω) the linear coefficients follow by least squares, so only the mode's two
 //! nonlinear parameters are searched (a grid, then Levenberg–Marquardt on the projected residual).
-//! The background is an orthonormal polynomial basis, so a candidate's fit is one pass over its
-//! two columns and a 2 × 2 solve, for every degree at once; the columns are carried from sample
-//! to sample by one complex (or hyperbolic) multiplication, exact every 16 samples.
+//! The background is an orthonormal polynomial basis, so a grid candidate's fit is one pass over
+//! its two columns and a 2 × 2 solve, for every degree at once (a refined fit's takes two passes,
+//! which keep the digits of columns close to the background, then its residuals); the columns
+//! are carried from sample to sample by one complex (or hyperbolic) multiplication, exact every
+//! 16 samples (the grid's, which only rank its candidates, two samples at a time throughout).
 //! The background is a straight line, or up to a quadratic on a ramp (a curving ramp) and up to a
 //! cubic after a load step (the grid's governor response), each further term kept only where it
 //! divides the residual by [`TERM_RATIO`]: the background a signal needs and no more, so neither a
@@ -163,6 +165,9 @@ struct Series {
     qx: [f64; MAX_POWERS],
     x_perp: Vec<f64>,
     x_out: f64,
+    /// The basis and `x⊥` (last) of rows `2i` and `2i + 1` side by side, for every full pair: the
+    /// two lanes of the grid's pass ([`grid_sums`]).
+    pairs: Vec<[[f64; 2]; MAX_POWERS + 1]>,
 }
 
 impl Series {
@@ -192,7 +197,7 @@ impl Series {
                 *p *= uj;
             }
         }
-        let q = (0..n)
+        let q: Vec<[f64; MAX_POWERS]> = (0..n)
             .map(|j| {
                 let mut row = [0.0; MAX_POWERS];
                 row.iter_mut().zip(&cols).for_each(|(r, c)| *r = c[j]);
@@ -205,7 +210,19 @@ impl Series {
         }
         let x_perp: Vec<f64> = x.iter().zip(&q).map(|(&xj, row)| xj - dot4(row, &qx)).collect();
         let x_out = x_perp.iter().map(|v| v.powi(2)).sum();
-        Self { x, dt, q, qx, x_perp, x_out }
+        let pairs = q
+            .chunks_exact(2)
+            .zip(x_perp.chunks_exact(2))
+            .map(|(rows, xp)| {
+                let mut pair = [[0.0; 2]; MAX_POWERS + 1];
+                for (k, lanes) in pair.iter_mut().take(MAX_POWERS).enumerate() {
+                    *lanes = [rows[0][k], rows[1][k]];
+                }
+                pair[MAX_POWERS] = [xp[0], xp[1]];
+                pair
+            })
+            .collect();
+        Self { x, dt, q, qx, x_perp, x_out, pairs }
     }
 
     fn len(&self) -> usize {
@@ -530,20 +547,22 @@ fn minimise(
 }
 
 /// The start of the search for each background degree `1..=max_degree` (index `degree − 1`): the
-/// best (σ, ω) of a grid over frequency and damping and its residual sum of squares. Each
-/// frequency's cosine and sine are computed once for the three dampings, and one pass over them
-/// under each envelope gives every background's fit ([`damped_sums`]).
+/// best (σ, ω) of a grid over frequency and damping and its residual sum of squares. One pass
+/// over the rows per candidate gives every background's fit ([`grid_sums`]).
 fn sinusoid_grid(s: &Series, max_degree: usize, omega_lo: f64, omega_hi: f64) -> Vec<([f64; 2], f64)> {
     let mut best = vec![([0.0, omega_lo], f64::INFINITY); max_degree];
-    let mut wave = Columns::default();
-    let mut damped = Columns::default();
+    let mut cols = Columns::default();
     let steps = 40;
     for i in 0..=steps {
         let omega = omega_lo * (omega_hi / omega_lo).powf(f64::from(i) / f64::from(steps));
-        wave.sinusoid(s.len(), s.dt, 0.0, omega);
         for zeta in [0.05, 0.2, 0.45] {
             let p = [zeta / (1.0_f64 - zeta * zeta).sqrt() * omega, omega];
-            let sums = damped_sums(s, &wave, p[0], &mut damped);
+            // The basis of a ramp has three columns, of a load step four.
+            let one = if max_degree == 2 { grid_sums::<3>(s, p[0], omega) } else { grid_sums::<4>(s, p[0], omega) };
+            let sums = one.sums().unwrap_or_else(|| {
+                cols.sinusoid(s.len(), s.dt, p[0], omega);
+                Sums::of(s, &cols.c, &cols.d)
+            });
             for (degree, best) in (1..=max_degree).zip(best.iter_mut()) {
                 let r = sums.solve(s, degree).map_or(f64::INFINITY, |(_, rss)| rss);
                 if r < best.1 {
@@ -555,28 +574,57 @@ fn sinusoid_grid(s: &Series, max_degree: usize, omega_lo: f64, omega_hi: f64) ->
     best
 }
 
-/// The sums of the columns `e^{−σt}·wave` (the wave: `cos ωt`, `sin ωt`): one pass ([`OnePass`])
-/// that forms them row by row, the envelope by the blocks of [`exponential`] (the same numbers);
-/// where that pass has none, the columns into `damped` and the two passes of [`Sums::of`].
-fn damped_sums(s: &Series, wave: &Columns, sigma: f64, damped: &mut Columns) -> Sums {
-    let z = (-sigma * s.dt).exp();
-    let mut one = OnePass::default();
-    let waves = wave.c.chunks(RESYNC).zip(wave.d.chunks(RESYNC));
-    let rows = s.q.chunks(RESYNC).zip(s.x_perp.chunks(RESYNC));
-    for (b, ((cos, sin), (q, x_perp))) in waves.zip(rows).enumerate() {
-        let mut e = (-sigma * (b * RESYNC) as f64 * s.dt).exp();
-        for ((&cos, &sin), (row, &xp)) in cos.iter().zip(sin).zip(q.iter().zip(x_perp)) {
-            one.add(row, xp, e * cos, e * sin);
-            e *= z;
+/// `acc += a·b` in both lanes.
+#[inline]
+fn mul_add(acc: &mut [f64; 2], a: [f64; 2], b: [f64; 2]) {
+    acc[0] += a[0] * b[0];
+    acc[1] += a[1] * b[1];
+}
+
+/// The one pass ([`OnePass`]) over the grid candidate `e^{−σt}·cos ωt`, `e^{−σt}·sin ωt` on the
+/// first `P` columns of the basis, two rows at a time: the even rows in one lane, the odd in the
+/// other, each lane's columns carried from pair to pair by one complex multiplication by
+/// `e^{(−σ + iω)·2dt}` and never restarted (within 4e-14 of the envelope over 400 rows: enough to
+/// rank the candidates), the lanes added at the end.
+fn grid_sums<const P: usize>(s: &Series, sigma: f64, omega: f64) -> OnePass {
+    let step = |t: f64| {
+        let (sin, cos) = (omega * t).sin_cos();
+        let e = (-sigma * t).exp();
+        [e * cos, e * sin]
+    };
+    let (first, [wr, wi]) = (step(s.dt), step(2.0 * s.dt));
+    let (mut re, mut im) = ([1.0, first[0]], [0.0, first[1]]);
+    let zero = [0.0; 2];
+    let (mut qc, mut qd) = ([zero; MAX_POWERS], [zero; MAX_POWERS]);
+    let (mut cc, mut cd, mut dd, mut cx, mut dx) = (zero, zero, zero, zero, zero);
+    for pair in &s.pairs {
+        for k in 0..P {
+            mul_add(&mut qc[k], pair[k], re);
+            mul_add(&mut qd[k], pair[k], im);
         }
+        mul_add(&mut cc, re, re);
+        mul_add(&mut cd, re, im);
+        mul_add(&mut dd, im, im);
+        mul_add(&mut cx, pair[MAX_POWERS], re);
+        mul_add(&mut dx, pair[MAX_POWERS], im);
+        (re, im) =
+            ([re[0] * wr - im[0] * wi, re[1] * wr - im[1] * wi], [re[0] * wi + im[0] * wr, re[1] * wi + im[1] * wr]);
     }
-    one.sums().unwrap_or_else(|| {
-        exponential(&mut damped.c, s.len(), s.dt, sigma);
-        damped.d.clear();
-        damped.d.extend(damped.c.iter().zip(&wave.d).map(|(e, sin)| e * sin));
-        damped.c.iter_mut().zip(&wave.c).for_each(|(e, cos)| *e *= cos);
-        Sums::of(s, &damped.c, &damped.d)
-    })
+    let total = |a: [f64; 2]| a[0] + a[1];
+    let mut one = OnePass {
+        qc: qc.map(total),
+        qd: qd.map(total),
+        cc: total(cc),
+        cd: total(cd),
+        dd: total(dd),
+        cx: total(cx),
+        dx: total(dx),
+    };
+    let n = s.len();
+    if n % 2 == 1 {
+        one.add(&s.q[n - 1], s.x_perp[n - 1], re[0], im[0]);
+    }
+    one
 }
 
 /// The best damped sinusoid on the background of `degree` from the grid's start `grid`, refined by
@@ -892,6 +940,45 @@ mod tests {
             let sinh =
                 |t: f64| if delta == 0.0 { t * (-mu * t).exp() } else { (-mu * t).exp() * (delta * t).sinh() / delta };
             close(&cols.d, &sinh, rate, "sinh");
+        }
+    }
+
+    /// The grid's pass (two rows at a time, columns carried throughout, products from differences)
+    /// ranks a candidate by the residual the two passes give on its closed-form columns, within
+    /// 1e-12 of `|x|²`, or leaves it to them where a column lies all but inside the background: on
+    /// ramp and load-step bases, odd and even lengths, slow and fast modes.
+    #[test]
+    fn the_grid_pass_gives_the_residuals_of_the_two_passes() {
+        let dt = 0.01;
+        for (n, max_degree) in [(100, 2), (403, 3), (57, 2), (400, 3)] {
+            let x: Vec<f64> = (0..n)
+                .map(|j| {
+                    let t = j as f64 * dt;
+                    0.4 * (7.0 * t).cos() * (-0.8 * t).exp() + 0.3 * t * t - 0.2 * t + 0.01 * (53.0 * t).sin()
+                })
+                .collect();
+            let x2: f64 = x.iter().map(|v| v * v).sum();
+            let s = Series::new(x, dt, max_degree);
+            let mut cols = Columns::default();
+            let mut compared = 0;
+            for (sigma, omega) in [(0.5, 3.0), (4.0, 25.0), (0.05, 1.0), (1.3, 7.1), (9.0, 62.0)] {
+                let one =
+                    if max_degree == 2 { grid_sums::<3>(&s, sigma, omega) } else { grid_sums::<4>(&s, sigma, omega) };
+                cols.sinusoid(n, dt, sigma, omega);
+                let two = Sums::of(&s, &cols.c, &cols.d);
+                let Some(one) = one.sums() else {
+                    // Left to the two passes: a column all but inside the background.
+                    let share = (two.cc / dot(&cols.c, &cols.c)).min(two.dd / dot(&cols.d, &cols.d));
+                    assert!(share < 2.0 * WELL_OUTSIDE, "n {n}, ({sigma}, {omega}): {share:e} outside");
+                    continue;
+                };
+                compared += 1;
+                for degree in 1..=max_degree {
+                    let (a, b) = (one.solve(&s, degree).unwrap().1, two.solve(&s, degree).unwrap().1);
+                    assert!((a - b).abs() <= 1e-12 * x2, "n {n}, degree {degree}, ({sigma}, {omega}): {a:e} vs {b:e}");
+                }
+            }
+            assert!(compared >= 4, "n {n}: {compared}");
         }
     }
 
