@@ -467,36 +467,46 @@ fn exponential(out: &mut Vec<f64>, n: usize, dt: f64, lambda: f64) {
 
 /// Minimises the sum of squares of the residuals that `residuals(p, out)` writes (false when
 /// there are none) over two parameters from `start` by Levenberg–Marquardt (forward-difference
-/// Jacobian); returns the parameters and the sum.
+/// Jacobian); returns the parameters and the sum. The residuals depend on `p` only through
+/// `effective(p)`: a difference step that leaves it alone (the rival's δ² below 0) is a zero
+/// column of the Jacobian, taken as such without evaluating the residuals again.
 fn minimise(
     residuals: &mut dyn FnMut([f64; 2], &mut Vec<f64>) -> bool,
+    effective: fn([f64; 2]) -> [f64; 2],
     start: [f64; 2],
     scale: [f64; 2],
     line_search: bool,
 ) -> ([f64; 2], f64) {
-    let (mut r, mut rq, mut rt) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut r, mut rt) = (Vec::new(), Vec::new());
+    let mut rq = [Vec::new(), Vec::new()];
     if !residuals(start, &mut r) {
         return (start, f64::INFINITY);
     }
     let mut p = start;
     let mut f0 = sum_sq(&r);
     let mut lambda = 1e-3;
-    let mut jac = [Vec::new(), Vec::new()];
     for _ in 0..60 {
         let mut h = [0.0; 2];
-        for k in 0..2 {
+        for (k, rq) in rq.iter_mut().enumerate() {
             h[k] = 1e-7 * scale[k].max(p[k].abs());
             let mut q = p;
             q[k] += h[k];
-            if !residuals(q, &mut rq) {
+            if effective(q) == effective(p) {
+                rq.clone_from(&r);
+            } else if !residuals(q, rq) {
                 return (p, f0);
             }
-            jac[k].clear();
-            jac[k].extend(rq.iter().zip(&r).map(|(a, b)| (a - b) / h[k]));
         }
-        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-        let (a00, a01, a11) = (dot(&jac[0], &jac[0]), dot(&jac[0], &jac[1]), dot(&jac[1], &jac[1]));
-        let (g0, g1) = (dot(&jac[0], &r), dot(&jac[1], &r));
+        // JᵀJ and Jᵀr, each Jacobian entry `(r(p + h_k) − r(p))/h_k` summed as it is formed.
+        let (mut a00, mut a01, mut a11, mut g0, mut g1) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for ((&r0, &r1), &rj) in rq[0].iter().zip(&rq[1]).zip(&r) {
+            let (j0, j1) = ((r0 - rj) / h[0], (r1 - rj) / h[1]);
+            a00 += j0 * j0;
+            a01 += j0 * j1;
+            a11 += j1 * j1;
+            g0 += j0 * rj;
+            g1 += j1 * rj;
+        }
         let mut improved = false;
         while lambda < 1e10 {
             let (d0, d1) = (a00 * (1.0 + lambda) + 1e-300, a11 * (1.0 + lambda) + 1e-300);
@@ -520,11 +530,11 @@ fn minimise(
                     if line_search && slope < 0.0 && curvature > 0.0 {
                         let alpha = (-slope / (2.0 * curvature)).min(4.0);
                         let better = [p[0] + alpha * step[0], p[1] + alpha * step[1]];
-                        if !(0.7..=1.5).contains(&alpha) && residuals(better, &mut rq) {
-                            let fa = sum_sq(&rq);
+                        if !(0.7..=1.5).contains(&alpha) && residuals(better, &mut rq[0]) {
+                            let fa = sum_sq(&rq[0]);
                             if fa < f1 {
                                 (trial, f1) = (better, fa);
-                                std::mem::swap(&mut rt, &mut rq);
+                                std::mem::swap(&mut rt, &mut rq[0]);
                             }
                         }
                     }
@@ -638,7 +648,7 @@ fn fit_sinusoid(s: &Series, degree: usize, grid: ([f64; 2], f64)) -> Option<([f6
         cols.sinusoid(s.len(), s.dt, p[0], p[1]);
         project(s, degree, &cols.c, &cols.d, out).is_some()
     };
-    let (p, rss) = minimise(&mut res_c, grid.0, [grid.0[1], grid.0[1]], false);
+    let (p, rss) = minimise(&mut res_c, |p| p, grid.0, [grid.0[1], grid.0[1]], false);
     rss.is_finite().then_some((p, rss))
 }
 
@@ -725,7 +735,7 @@ fn aperiodic_rss(s: &Series, degree: usize, span: f64) -> f64 {
     let [l1, l2] = best.0;
     let start = [0.5 * (l1 + l2), (0.5 * (l2 - l1)).powi(2)];
     let scale = [start[0].abs().max(1.0 / span), start[1].max(1.0 / (span * span))];
-    minimise(&mut res_r, start, scale, true).1
+    minimise(&mut res_r, |p| [p[0], p[1].max(0.0)], start, scale, true).1
 }
 
 /// Whether the mode's reduction of the background-only residual is significant: an F-test with
