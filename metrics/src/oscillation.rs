@@ -701,16 +701,18 @@ fn aperiodic_rss(s: &Series, degree: usize, span: f64) -> f64 {
     let on_basis: Vec<[f64; MAX_POWERS]> = exps.iter().map(|e| coordinates(s, e)).collect();
     let parts: Vec<Vec<f64>> = exps.iter().zip(&on_basis).map(|(e, qe)| outside(s, e, qe).collect()).collect();
     let with_x: Vec<f64> = parts.iter().map(|e| dot(e, &s.x)).collect();
-    let gram: Vec<Vec<f64>> = parts.iter().map(|a| parts.iter().map(|b| dot(a, b)).collect()).collect();
+    // The products of the parts, on and above the diagonal (the pairs below are not asked for).
+    let gram: Vec<Vec<f64>> =
+        parts.iter().enumerate().map(|(i, a)| parts[i..].iter().map(|b| dot(a, b)).collect()).collect();
     let mut best = ([0.0, 0.0], f64::INFINITY);
     for (i, &l1) in rates.iter().enumerate() {
         for (m, &l2) in rates.iter().enumerate().skip(i + 1) {
             let sums = Sums {
                 qc: on_basis[i],
                 qd: on_basis[m],
-                cc: gram[i][i],
-                cd: gram[i][m],
-                dd: gram[m][m],
+                cc: gram[i][0],
+                cd: gram[i][m - i],
+                dd: gram[m][0],
                 cx: with_x[i],
                 dx: with_x[m],
             };
