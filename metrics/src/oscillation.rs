@@ -608,7 +608,10 @@ fn grid_sums<const P: usize>(s: &Series, sigma: f64, omega: f64) -> OnePass {
     let (mut qc, mut qd) = ([zero; MAX_POWERS], [zero; MAX_POWERS]);
     let (mut cc, mut cd, mut dd, mut cx, mut dx) = (zero, zero, zero, zero, zero);
     for pair in &s.pairs {
-        for k in 0..P {
+        // The first column of the basis is a constant: the columns' sums, times it at the end.
+        mul_add(&mut qc[0], [1.0; 2], re);
+        mul_add(&mut qd[0], [1.0; 2], im);
+        for k in 1..P {
             mul_add(&mut qc[k], pair[k], re);
             mul_add(&mut qd[k], pair[k], im);
         }
@@ -630,6 +633,8 @@ fn grid_sums<const P: usize>(s: &Series, sigma: f64, omega: f64) -> OnePass {
         cx: total(cx),
         dx: total(dx),
     };
+    one.qc[0] *= s.q[0][0];
+    one.qd[0] *= s.q[0][0];
     let n = s.len();
     if n % 2 == 1 {
         one.add(&s.q[n - 1], s.x_perp[n - 1], re[0], im[0]);
