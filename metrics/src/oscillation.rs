@@ -161,6 +161,9 @@ struct Series {
     /// Row `j` of the basis (the highest degree's `D + 1` columns, then zeros): fixed-size rows
     /// keep every loop over them unrolled.
     q: Vec<[f64; MAX_POWERS]>,
+    /// `D + 1`: the fit's passes ([`Sums::of`], [`project`]) take only these columns of a row (the
+    /// zeros after them add nothing).
+    powers: usize,
     /// `q_k·x`, the part `x⊥` of `x` outside the whole basis (its residuals on it) and `|x⊥|²`.
     qx: [f64; MAX_POWERS],
     x_perp: Vec<f64>,
@@ -222,7 +225,7 @@ impl Series {
                 pair
             })
             .collect();
-        Self { x, dt, q, qx, x_perp, x_out, pairs }
+        Self { x, dt, q, powers, qx, x_perp, x_out, pairs }
     }
 
     fn len(&self) -> usize {
@@ -237,6 +240,11 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// A basis row's value with the coefficients `beta` (zero beyond the degree).
 fn dot4(row: &[f64; MAX_POWERS], beta: &[f64; MAX_POWERS]) -> f64 {
     row[0] * beta[0] + row[1] * beta[1] + row[2] * beta[2] + row[3] * beta[3]
+}
+
+/// The same on the first `P` columns, the same number where the rest are zero.
+fn row_dot<const P: usize>(row: &[f64; MAX_POWERS], beta: &[f64; MAX_POWERS]) -> f64 {
+    (1..P).fold(row[0] * beta[0], |sum, k| sum + row[k] * beta[k])
 }
 
 /// What a least-squares fit on the background plus the columns `c` and `d` needs of them: their
@@ -255,11 +263,11 @@ struct Sums {
     dx: f64,
 }
 
-/// A column's coordinates on the basis.
-fn coordinates(s: &Series, c: &[f64]) -> [f64; MAX_POWERS] {
+/// A column's coordinates on the first `P` columns of the basis (the rest: zero).
+fn coordinates<const P: usize>(s: &Series, c: &[f64]) -> [f64; MAX_POWERS] {
     let mut qc = [0.0; MAX_POWERS];
     for (&cj, row) in c.iter().zip(&s.q) {
-        for k in 0..MAX_POWERS {
+        for k in 0..P {
             qc[k] += row[k] * cj;
         }
     }
@@ -267,16 +275,29 @@ fn coordinates(s: &Series, c: &[f64]) -> [f64; MAX_POWERS] {
 }
 
 /// A column's part outside the basis, from its residuals on it (`qc`: its coordinates).
-fn outside<'a>(s: &'a Series, c: &'a [f64], qc: &'a [f64; MAX_POWERS]) -> impl Iterator<Item = f64> + 'a {
-    c.iter().zip(&s.q).map(move |(&cj, row)| cj - dot4(row, qc))
+fn outside<'a, const P: usize>(
+    s: &'a Series,
+    c: &'a [f64],
+    qc: &'a [f64; MAX_POWERS],
+) -> impl Iterator<Item = f64> + 'a {
+    c.iter().zip(&s.q).map(move |(&cj, row)| cj - row_dot::<P>(row, qc))
 }
 
 impl Sums {
     /// The coordinates of `c` and `d`, then the products of their parts outside the basis.
     fn of(s: &Series, c: &[f64], d: &[f64]) -> Self {
-        let (qc, qd) = (coordinates(s, c), coordinates(s, d));
+        if s.powers == 3 {
+            Self::on::<3>(s, c, d)
+        } else {
+            Self::on::<MAX_POWERS>(s, c, d)
+        }
+    }
+
+    /// [`Sums::of`] on a basis of `P` columns.
+    fn on<const P: usize>(s: &Series, c: &[f64], d: &[f64]) -> Self {
+        let (qc, qd) = (coordinates::<P>(s, c), coordinates::<P>(s, d));
         let mut m = Self { qc, qd, cc: 0.0, cd: 0.0, dd: 0.0, cx: 0.0, dx: 0.0 };
-        for ((c, d), &x) in outside(s, c, &qc).zip(outside(s, d, &qd)).zip(&s.x) {
+        for ((c, d), &x) in outside::<P>(s, c, &qc).zip(outside::<P>(s, d, &qd)).zip(&s.x) {
             m.cc += c * c;
             m.cd += c * d;
             m.dd += d * d;
@@ -365,7 +386,16 @@ impl OnePass {
 /// residuals, each computed from its row, into `res` and the two columns' coefficients; `None`
 /// when the columns are dependent or a residual is not finite.
 fn project(s: &Series, degree: usize, c: &[f64], d: &[f64], res: &mut Vec<f64>) -> Option<[f64; 2]> {
-    let sums = Sums::of(s, c, d);
+    if s.powers == 3 {
+        project_on::<3>(s, degree, c, d, res)
+    } else {
+        project_on::<MAX_POWERS>(s, degree, c, d, res)
+    }
+}
+
+/// [`project`] on a basis of `P` columns.
+fn project_on<const P: usize>(s: &Series, degree: usize, c: &[f64], d: &[f64], res: &mut Vec<f64>) -> Option<[f64; 2]> {
+    let sums = Sums::on::<P>(s, c, d);
     let ([a, b], _) = sums.solve(s, degree)?;
     // The background's coefficients on the basis (zero beyond `degree`).
     let mut beta = [0.0; MAX_POWERS];
@@ -375,7 +405,7 @@ fn project(s: &Series, degree: usize, c: &[f64], d: &[f64], res: &mut Vec<f64>) 
     res.resize(s.len(), 0.0);
     let mut finite = true;
     for (r, ((&xj, row), (&cj, &dj))) in res.iter_mut().zip(s.x.iter().zip(&s.q).zip(c.iter().zip(d))) {
-        *r = xj - dot4(row, &beta) - a * cj - b * dj;
+        *r = xj - row_dot::<P>(row, &beta) - a * cj - b * dj;
         finite &= r.is_finite();
     }
     finite.then_some([a, b])
@@ -558,7 +588,11 @@ fn minimise(
 
 /// The start of the search for each background degree `1..=max_degree` (index `degree − 1`): the
 /// best (σ, ω) of a grid over frequency and damping and its residual sum of squares. One pass
-/// over the rows per candidate gives every background's fit ([`grid_sums`]).
+/// over the rows per candidate gives every background's fit ([`grid_sums`]). Out of line, as is
+/// the rare fallback: the pass, the search's hottest loop, compiles to the same code whatever
+/// its callers become (inlined into a larger body, it once took 60 % more instructions, spilling
+/// registers).
+#[inline(never)]
 fn sinusoid_grid(s: &Series, max_degree: usize, omega_lo: f64, omega_hi: f64) -> Vec<([f64; 2], f64)> {
     let mut best = vec![([0.0, omega_lo], f64::INFINITY); max_degree];
     let mut cols = Columns::default();
@@ -569,10 +603,7 @@ fn sinusoid_grid(s: &Series, max_degree: usize, omega_lo: f64, omega_hi: f64) ->
             let p = [zeta / (1.0_f64 - zeta * zeta).sqrt() * omega, omega];
             // The basis of a ramp has three columns, of a load step four.
             let one = if max_degree == 2 { grid_sums::<3>(s, p[0], omega) } else { grid_sums::<4>(s, p[0], omega) };
-            let sums = one.sums().unwrap_or_else(|| {
-                cols.sinusoid(s.len(), s.dt, p[0], omega);
-                Sums::of(s, &cols.c, &cols.d)
-            });
+            let sums = one.sums().unwrap_or_else(|| two_passes(s, p, &mut cols));
             for (degree, best) in (1..=max_degree).zip(best.iter_mut()) {
                 let r = sums.solve(s, degree).map_or(f64::INFINITY, |(_, rss)| rss);
                 if r < best.1 {
@@ -582,6 +613,14 @@ fn sinusoid_grid(s: &Series, max_degree: usize, omega_lo: f64, omega_hi: f64) ->
         }
     }
     best
+}
+
+/// The two passes of [`Sums::of`] on the closed-form columns of the candidate `p`, into `cols`.
+#[cold]
+#[inline(never)]
+fn two_passes(s: &Series, p: [f64; 2], cols: &mut Columns) -> Sums {
+    cols.sinusoid(s.len(), s.dt, p[0], p[1]);
+    Sums::of(s, &cols.c, &cols.d)
 }
 
 /// `acc += a·b` in both lanes.
@@ -703,8 +742,9 @@ fn aperiodic_rss(s: &Series, degree: usize, span: f64) -> f64 {
         .collect();
     // Each exponential's coordinates on the basis and its part outside it (what `Sums::of` sums
     // for a pair), once per rate.
-    let on_basis: Vec<[f64; MAX_POWERS]> = exps.iter().map(|e| coordinates(s, e)).collect();
-    let parts: Vec<Vec<f64>> = exps.iter().zip(&on_basis).map(|(e, qe)| outside(s, e, qe).collect()).collect();
+    let on_basis: Vec<[f64; MAX_POWERS]> = exps.iter().map(|e| coordinates::<MAX_POWERS>(s, e)).collect();
+    let parts: Vec<Vec<f64>> =
+        exps.iter().zip(&on_basis).map(|(e, qe)| outside::<MAX_POWERS>(s, e, qe).collect()).collect();
     let with_x: Vec<f64> = parts.iter().map(|e| dot(e, &s.x)).collect();
     // The products of the parts, on and above the diagonal (the pairs below are not asked for).
     let gram: Vec<Vec<f64>> =
