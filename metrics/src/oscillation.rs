@@ -29,7 +29,7 @@
 //!
 //! What does not live here: which span of the trace is fitted (window.rs), verdicts.
 
-use crate::numeric::{interpolate, mean_over};
+use crate::numeric::{index_at_or_before, interpolate_from};
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 use std::f64::consts::PI;
 use std::fmt;
@@ -711,17 +711,61 @@ fn resample(t: &[f64], y: &[f64], a: f64, b: f64) -> Result<(Vec<f64>, f64, bool
     if n < MIN_POINTS {
         return Err(NoMode::TooFewPoints { points: n, needed: MIN_POINTS });
     }
+    let mut means = BoxMeans::new(t, y, a);
     let x = (0..n)
         .map(|i| {
             let lo = a + i as f64 * dt;
             if boxed {
-                mean_over(t, y, lo, lo + dt)
+                means.over(lo, lo + dt)
             } else {
-                interpolate(t, y, lo)
+                interpolate_from(t, y, lo, &mut means.at_lo)
             }
         })
         .collect();
     Ok((x, dt, boxed))
+}
+
+/// `numeric::mean_over(t, y, lo, hi)` (the trapezoidal integral over the box, ends interpolated,
+/// over its length) for boxes in time order from `from`, the same numbers: where `mean_over`
+/// searches the whole record three times a box, the samples the box starts after and its ends'
+/// brackets are found by walking on from the last box's.
+struct BoxMeans<'a> {
+    t: &'a [f64],
+    y: &'a [f64],
+    /// The first sample after the last box's start, and the cursors of `interpolate_from` at its
+    /// two ends.
+    next: usize,
+    at_lo: usize,
+    at_hi: usize,
+}
+
+impl<'a> BoxMeans<'a> {
+    fn new(t: &'a [f64], y: &'a [f64], from: f64) -> Self {
+        let at = index_at_or_before(t, from);
+        Self { t, y, next: t.partition_point(|&ti| ti <= from), at_lo: at, at_hi: at }
+    }
+
+    /// The mean over `[lo, hi]`, `lo` at or after the last box's.
+    fn over(&mut self, lo: f64, hi: f64) -> f64 {
+        let (t, y) = (self.t, self.y);
+        if hi <= lo || t.len() < 2 {
+            return 0.0 / (hi - lo);
+        }
+        let (y_lo, y_hi) = (interpolate_from(t, y, lo, &mut self.at_lo), interpolate_from(t, y, hi, &mut self.at_hi));
+        while self.next < t.len() && t[self.next] <= lo {
+            self.next += 1;
+        }
+        let (mut sum, mut prev_t, mut prev_y) = (0.0, lo, y_lo);
+        for (&ti, &yi) in t[self.next..].iter().zip(&y[self.next..]) {
+            if ti >= hi {
+                break;
+            }
+            sum += 0.5 * (prev_y + yi) * (ti - prev_t);
+            prev_t = ti;
+            prev_y = yi;
+        }
+        (sum + 0.5 * (prev_y + y_hi) * (hi - prev_t)) / (hi - lo)
+    }
 }
 
 /// The residual sum of squares of the aperiodic rival: the background of `degree` plus two real
@@ -1036,6 +1080,31 @@ mod tests {
                 }
             }
             assert!(compared >= 4, "n {n}: {compared}");
+        }
+    }
+
+    /// The resampling's box means are `mean_over`'s, bit for bit, on uneven and repeated sample
+    /// times, boxes that hold no sample, and spans that run past either end of the record.
+    #[test]
+    fn box_means_are_mean_over() {
+        let mut state = 11_u64;
+        let mut uniform = || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut t = vec![0.0];
+        for _ in 0..3000 {
+            let step = if uniform() < 0.05 { 0.0 } else { 0.004 * uniform() };
+            t.push(t[t.len() - 1] + step);
+        }
+        let y: Vec<f64> = t.iter().map(|&x| (7.0 * x).sin() + 0.1 * uniform()).collect();
+        for (from, width) in [(-0.3, 0.01), (0.0, 0.001), (0.7, 0.0173), (2.0, 0.5), (5.5, 0.01)] {
+            let mut means = BoxMeans::new(&t, &y, from);
+            for i in 0..400_u32 {
+                let lo = from + f64::from(i) * width;
+                let want = crate::numeric::mean_over(&t, &y, lo, lo + width);
+                assert_eq!(means.over(lo, lo + width).to_bits(), want.to_bits(), "box {i} from {from}, {width} wide");
+            }
         }
     }
 
