@@ -295,7 +295,14 @@ impl Sums {
 
     /// [`Sums::of`] on a basis of `P` columns.
     fn on<const P: usize>(s: &Series, c: &[f64], d: &[f64]) -> Self {
-        let (qc, qd) = (coordinates::<P>(s, c), coordinates::<P>(s, d));
+        // Both columns' coordinates (as `coordinates` gives them) in one pass.
+        let (mut qc, mut qd) = ([0.0; MAX_POWERS], [0.0; MAX_POWERS]);
+        for (row, (&cj, &dj)) in s.q.iter().zip(c.iter().zip(d)) {
+            for (k, &v) in row.iter().enumerate().take(P) {
+                qc[k] += v * cj;
+                qd[k] += v * dj;
+            }
+        }
         let mut m = Self { qc, qd, cc: 0.0, cd: 0.0, dd: 0.0, cx: 0.0, dx: 0.0 };
         for ((c, d), &x) in outside::<P>(s, c, &qc).zip(outside::<P>(s, d, &qd)).zip(&s.x) {
             m.cc += c * c;
