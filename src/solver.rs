@@ -35,6 +35,10 @@ use std::fmt;
 /// (clamp a state after the completed step) and discrete transitions.
 pub trait Dynamics {
     fn dim(&self) -> usize;
+    /// dx/dt at `(t, x)`. `x` and `dx` hold at least [`Dynamics::dim`] values: the integrator
+    /// steps a state of 9 to 32 values on arrays of the next multiple of 8, zeros past the state
+    /// (see [`integrate_with`]), so a model indexes its states and never takes the slices' length
+    /// as its own.
     fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]);
     /// dx/dt at `(t, x)` and, in `row`, the signals a recorder keeps at the same point, from
     /// the same evaluation: [`integrate_recorded`] takes the first stage of every step from here,
