@@ -184,14 +184,17 @@ pub fn simulate_model_with(
     let not_finite = |e: TraceError| {
         let t_s = |row: usize| lay_grid().times()[row];
         match e {
-            TraceError::NotFinite { channel, row } => SimulationFailure {
-                t_s: t_s(row),
-                message: format!(
-                    "the simulation produced a non-finite `{channel}` at t = {} s (the model left its range of \
-                     validity)",
-                    num(t_s(row))
-                ),
-            },
+            TraceError::NotFinite { channel, row } => {
+                let t = t_s(row);
+                SimulationFailure {
+                    t_s: t,
+                    message: format!(
+                        "the simulation produced a non-finite `{channel}` at t = {} s (the model left its range of \
+                         validity)",
+                        num(t)
+                    ),
+                }
+            }
             other => SimulationFailure { t_s: t_s(0), message: other.to_string() },
         }
     };
