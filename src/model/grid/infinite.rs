@@ -48,6 +48,13 @@ impl FrequencyProfile {
     /// Grid frequency deviation at `t`, Hz: linear between the points, held before the first
     /// and after the last (as `inertia_metrics::numeric::interpolate`, bit for bit).
     pub fn deviation_hz(&self, t: f64) -> f64 {
+        // Held from the last point on (most of a run, once the event is over): the interpolation's
+        // value there, without its search.
+        if let (Some(&t_end), Some(&d_end)) = (self.times_s.last(), self.deviation_hz.last()) {
+            if t >= t_end {
+                return d_end;
+            }
+        }
         let mut i = self.cursor.get();
         let d = interpolate_from(&self.times_s, &self.deviation_hz, t, &mut i);
         self.cursor.set(i);
