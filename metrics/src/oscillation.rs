@@ -453,14 +453,16 @@ impl Columns {
     /// `δ = 0`: `e^{−μt}·cosh δt` and `e^{−μt}·sinh(δt)/δ` (`t·e^{−μt}` at `δ = 0`, the
     /// critically damped pair). Both by the hyperbolic rotation from one sample to the next.
     fn real_pair(&mut self, n: usize, dt: f64, mu: f64, delta: f64) {
-        // sinh(δt)/δ, and t where δ = 0.
+        // cosh δt and sinh(δt)/δ: 1 and t where δ = 0 (the critically damped pair, where the
+        // rival's search mostly runs).
+        let chc = |t: f64| if delta == 0.0 { 1.0 } else { (delta * t).cosh() };
         let shc = |t: f64| if delta == 0.0 { t } else { (delta * t).sinh() / delta };
-        let (ch, sh) = ((delta * dt).cosh(), shc(dt));
+        let (ch, sh) = (chc(dt), shc(dt));
         let kappa = delta * delta;
         let z = (-mu * dt).exp();
         let exact = |j: usize| {
             let tj = j as f64 * dt;
-            [(-mu * tj).exp(), (delta * tj).cosh(), shc(tj)]
+            [(-mu * tj).exp(), chc(tj), shc(tj)]
         };
         let next = |[e, cosh, sinh]: [f64; 3]| [e * z, cosh * ch + kappa * sinh * sh, sinh * ch + cosh * sh];
         fill(&mut self.c, &mut self.d, n, exact, next, |[e, cosh, sinh]| [e * cosh, e * sinh]);
