@@ -691,18 +691,23 @@ fn grid_sums<const P: usize>(s: &Series, sigma: f64, omega: f64) -> OnePass {
 }
 
 /// The best damped sinusoid on the background of `degree` from the grid's start `grid`, refined by
-/// Levenberg–Marquardt; (σ, ω) and the residual sum of squares.
-fn fit_sinusoid(s: &Series, degree: usize, grid: ([f64; 2], f64)) -> Option<([f64; 2], f64)> {
+/// Levenberg–Marquardt; (σ, ω), the residual sum of squares and the coefficients of the cosine
+/// and the sine there (kept from the search's own evaluation of that point).
+fn fit_sinusoid(s: &Series, degree: usize, grid: ([f64; 2], f64)) -> Option<([f64; 2], f64, [f64; 2])> {
     if !grid.1.is_finite() {
         return None;
     }
     let mut cols = Columns::default();
+    let mut evaluated = Vec::new();
     let mut res_c = |p: [f64; 2], out: &mut Vec<f64>| {
         cols.sinusoid(s.len(), s.dt, p[0], p[1]);
-        project(s, degree, &cols.c, &cols.d, out).is_some()
+        let coefficients = project(s, degree, &cols.c, &cols.d, out);
+        evaluated.extend(coefficients.map(|ab| (p, ab)));
+        coefficients.is_some()
     };
     let (p, rss) = minimise(&mut res_c, |p| p, grid.0, [grid.0[1], grid.0[1]], false);
-    rss.is_finite().then_some((p, rss))
+    let &(_, coefficients) = evaluated.iter().rev().find(|(q, _)| *q == p)?;
+    rss.is_finite().then_some((p, rss, coefficients))
 }
 
 /// The signal over `[a, b]` on the fit's grid: means over full boxes of at least 10 ms (a
@@ -874,19 +879,17 @@ pub fn dominant_mode(t: &[f64], y: &[f64], a: f64, b: f64, background: Backgroun
     // kept only when it explains the signal [`TERM_RATIO`] times better (a curving ramp needs its
     // quadratic; a large swing's slow drift in frequency must not be bent into one).
     let grid = sinusoid_grid(&s, background.degree(), omega_lo, omega_hi);
-    let mut chosen: Option<(usize, [f64; 2], f64)> = None;
+    let mut chosen: Option<(usize, [f64; 2], f64, [f64; 2])> = None;
     for (degree, &start) in (1..=background.degree()).zip(&grid) {
-        let Some((p, rss)) = fit_sinusoid(&s, degree, start) else { continue };
+        let Some((p, rss, coefficients)) = fit_sinusoid(&s, degree, start) else { continue };
         match &chosen {
-            Some((_, _, best)) if rss * TERM_RATIO > *best => break,
-            _ => chosen = Some((degree, p, rss)),
+            Some((_, _, best, _)) if rss * TERM_RATIO > *best => break,
+            _ => chosen = Some((degree, p, rss, coefficients)),
         }
     }
-    let Some((degree, p, rss_mode)) = chosen else { return Err(NoMode::NoFit) };
+    // (A negative ω is the same mode, its sine's coefficient negated.)
+    let Some((degree, p, rss_mode, [ca, cb])) = chosen else { return Err(NoMode::NoFit) };
     let (sigma, omega) = (p[0], p[1].abs());
-    let mut cols = Columns::default();
-    cols.sinusoid(s.len(), s.dt, sigma, omega);
-    let Some([ca, cb]) = project(&s, degree, &cols.c, &cols.d, &mut Vec::new()) else { return Err(NoMode::NoFit) };
     let omega_n = sigma.hypot(omega);
     // A box mean of e^{st} over [t, t + T] is e^{st}·(e^{sT} − 1)/(sT): undo that gain.
     let gain = if boxed {
