@@ -732,7 +732,7 @@ fn resample(t: &[f64], y: &[f64], a: f64, b: f64) -> Result<(Vec<f64>, f64, bool
             if boxed {
                 means.over(lo, lo + dt)
             } else {
-                interpolate_from(t, y, lo, &mut means.at_lo)
+                interpolate_from(t, y, lo, &mut means.cursor)
             }
         })
         .collect();
@@ -741,22 +741,23 @@ fn resample(t: &[f64], y: &[f64], a: f64, b: f64) -> Result<(Vec<f64>, f64, bool
 
 /// `numeric::mean_over(t, y, lo, hi)` (the trapezoidal integral over the box, ends interpolated,
 /// over its length) for boxes in time order from `from`, the same numbers: where `mean_over`
-/// searches the whole record three times a box, the samples the box starts after and its ends'
-/// brackets are found by walking on from the last box's.
+/// searches the whole record three times a box, the first sample inside a box and its ends'
+/// brackets are taken from where the last box ended.
 struct BoxMeans<'a> {
     t: &'a [f64],
     y: &'a [f64],
-    /// The first sample after the last box's start, and the cursors of `interpolate_from` at its
-    /// two ends.
+    /// The first sample after the last box's start; the cursor of `interpolate_from`, at the
+    /// last box's end; that end and the first sample at or after it.
     next: usize,
-    at_lo: usize,
-    at_hi: usize,
+    cursor: usize,
+    last_hi: f64,
+    last_end: usize,
 }
 
 impl<'a> BoxMeans<'a> {
     fn new(t: &'a [f64], y: &'a [f64], from: f64) -> Self {
-        let at = index_at_or_before(t, from);
-        Self { t, y, next: t.partition_point(|&ti| ti <= from), at_lo: at, at_hi: at }
+        let next = t.partition_point(|&ti| ti <= from);
+        Self { t, y, next, cursor: index_at_or_before(t, from), last_hi: f64::NEG_INFINITY, last_end: next }
     }
 
     /// The mean over `[lo, hi]`, `lo` at or after the last box's.
@@ -765,11 +766,17 @@ impl<'a> BoxMeans<'a> {
         if hi <= lo || t.len() < 2 {
             return 0.0 / (hi - lo);
         }
-        let (y_lo, y_hi) = (interpolate_from(t, y, lo, &mut self.at_lo), interpolate_from(t, y, hi, &mut self.at_hi));
+        // A box that starts at or after the last one's end has every sample before that end
+        // before its start.
+        if lo >= self.last_hi {
+            self.next = self.next.max(self.last_end);
+        }
         while self.next < t.len() && t[self.next] <= lo {
             self.next += 1;
         }
+        let y_lo = interpolate_from(t, y, lo, &mut self.cursor);
         let (mut sum, mut prev_t, mut prev_y) = (0.0, lo, y_lo);
+        let mut end = self.next;
         for (&ti, &yi) in t[self.next..].iter().zip(&y[self.next..]) {
             if ti >= hi {
                 break;
@@ -777,7 +784,12 @@ impl<'a> BoxMeans<'a> {
             sum += 0.5 * (prev_y + yi) * (ti - prev_t);
             prev_t = ti;
             prev_y = yi;
+            end += 1;
         }
+        // The end's bracket from the last sample before it.
+        self.cursor = end.saturating_sub(1);
+        let y_hi = interpolate_from(t, y, hi, &mut self.cursor);
+        (self.last_hi, self.last_end) = (hi, end);
         (sum + 0.5 * (prev_y + y_hi) * (hi - prev_t)) / (hi - lo)
     }
 }
