@@ -451,18 +451,26 @@ impl Columns {
 
     /// Two real exponentials of rates `μ ± δ`, as the basis of the same span that stays one at
     /// `δ = 0`: `e^{−μt}·cosh δt` and `e^{−μt}·sinh(δt)/δ` (`t·e^{−μt}` at `δ = 0`, the
-    /// critically damped pair). Both by the hyperbolic rotation from one sample to the next.
+    /// critically damped pair). Both by the hyperbolic rotation from one sample to the next (at
+    /// `δ = 0` a rotation that keeps cosh at 1 and adds `dt` to `t`, carried as just that).
     fn real_pair(&mut self, n: usize, dt: f64, mu: f64, delta: f64) {
-        // cosh δt and sinh(δt)/δ: 1 and t where δ = 0 (the critically damped pair, where the
-        // rival's search mostly runs).
-        let chc = |t: f64| if delta == 0.0 { 1.0 } else { (delta * t).cosh() };
-        let shc = |t: f64| if delta == 0.0 { t } else { (delta * t).sinh() / delta };
-        let (ch, sh) = (chc(dt), shc(dt));
-        let kappa = delta * delta;
         let z = (-mu * dt).exp();
+        if delta == 0.0 {
+            // The critically damped pair, where the rival's search mostly runs (the same numbers
+            // as the rotation's).
+            let exact = |j: usize| {
+                let tj = j as f64 * dt;
+                [(-mu * tj).exp(), tj]
+            };
+            fill(&mut self.c, &mut self.d, n, exact, |[e, t]| [e * z, t + dt], |[e, t]| [e, e * t]);
+            return;
+        }
+        let shc = |t: f64| (delta * t).sinh() / delta;
+        let (ch, sh) = ((delta * dt).cosh(), shc(dt));
+        let kappa = delta * delta;
         let exact = |j: usize| {
             let tj = j as f64 * dt;
-            [(-mu * tj).exp(), chc(tj), shc(tj)]
+            [(-mu * tj).exp(), (delta * tj).cosh(), shc(tj)]
         };
         let next = |[e, cosh, sinh]: [f64; 3]| [e * z, cosh * ch + kappa * sinh * sh, sinh * ch + cosh * sh];
         fill(&mut self.c, &mut self.d, n, exact, next, |[e, cosh, sinh]| [e * cosh, e * sinh]);
