@@ -164,12 +164,12 @@ pub fn execute(cmd: Command, progress: &dyn Progress) -> Result<Outcome> {
             // made at the first case, when the suite's id names the default folder), so the
             // traces of a long suite are never all held at once.
             let mut writer: Option<report::ReportWriter> = None;
-            let run = runner::run_suite_reporting(&suite, keep, &mut |run, case| {
+            let run = runner::run_suite_reporting(&suite, keep, &mut |run, cases| {
                 let w = match &mut writer {
                     Some(w) => w,
                     None => writer.insert(report::ReportWriter::new(&report_folder(run, out.as_deref()), formats)?),
                 };
-                w.case(run, case)
+                w.cases(run, cases)
             })?;
             let writer = match writer {
                 Some(w) => w,

@@ -709,19 +709,20 @@ pub fn run_suite_keeping(suite_path: &Path, keep: Keep) -> Result<SuiteRun> {
     run_cases(suite_path, keep, None)
 }
 
-/// What a caller does with each case of [`run_suite_reporting`] once it is scored: its reports,
-/// from the run so far (every input file and setting, the cases before it) and the case.
-pub type CaseReport<'a> = dyn FnMut(&SuiteRun, &CaseRun) -> Result<()> + 'a;
+/// What a caller does with each batch of cases of [`run_suite_reporting`] once they are scored:
+/// their reports, from the run so far (every input file and setting, the cases before the batch)
+/// and the batch's cases in suite order. It may write them in parallel.
+pub type CaseReport<'a> = dyn FnMut(&SuiteRun, &[CaseRun]) -> Result<()> + 'a;
 
 /// Cases run at once per thread of the pool: the cases of a batch run in parallel, then are
 /// handed on in suite order, so at most this many traces per thread are held at a time.
 const BATCH_PER_THREAD: usize = 4;
 
-/// [`run_suite_keeping`], handing each case to `report` as soon as it and every case before it
-/// are scored, in suite order; after that the case keeps only the two ends of its trace. So a
-/// suite's case reports are written while it runs, and memory holds a batch of traces, not the
-/// suite's. The scores and what `report` is handed are the same as [`run_suite_keeping`]'s, on
-/// any number of threads; an error of `report` ends the run.
+/// [`run_suite_keeping`], handing each batch of cases to `report` as soon as they and every case
+/// before them are scored, in suite order; after that each case keeps only the two ends of its
+/// trace. So a suite's case reports are written while it runs, and memory holds a batch of
+/// traces, not the suite's. The scores and what `report` is handed are the same as
+/// [`run_suite_keeping`]'s, on any number of threads; an error of `report` ends the run.
 pub fn run_suite_reporting(suite_path: &Path, keep: Keep, report: &mut CaseReport<'_>) -> Result<SuiteRun> {
     run_cases(suite_path, keep, Some(report))
 }
@@ -799,15 +800,21 @@ fn run_cases(suite_path: &Path, keep: Keep, mut report: Option<&mut CaseReport<'
             .zip(ready)
             .map(|(&ic, (i, ready))| (i, ready.unwrap_or_else(|| run_case(ic, &suite, suite_path, keep, &comparisons))))
             .collect();
+        let mut batch = Vec::with_capacity(done.len());
         for (i, d) in done {
-            let Finished { run: mut case, rows, .. } = d?;
-            if let Some(report) = report.as_mut() {
-                report(&run, &case)?;
-                case.trace = thin_trace(case.trace, usize::MAX);
-            }
-            run.cases.push(case);
+            let Finished { run: case, rows, .. } = d?;
+            batch.push(case);
             comparisons.finished(i, rows);
         }
+        let Some(report) = report.as_mut() else {
+            run.cases.append(&mut batch);
+            continue;
+        };
+        report(&run, &batch)?;
+        run.cases.extend(batch.into_iter().map(|mut case| {
+            case.trace = thin_trace(case.trace, usize::MAX);
+            case
+        }));
     }
     if let Some(e) = load_error {
         return Err(e);

@@ -26,6 +26,7 @@ pub mod write;
 use crate::error::{Error, Result};
 use crate::results::{CaseRun, SuiteRun};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 pub use write::{write_atomic, write_file, StagedDir, MANIFEST_FILE};
 
 /// The scorecard, always written; the marker of a finished report folder of versions before
@@ -60,9 +61,7 @@ fn render_error(path: &Path, e: &plot::PlotError) -> Error {
 /// written. On any error the staging folder is removed and an earlier report stays as it was.
 pub fn write_run(run: &SuiteRun, out: &Path, formats: Formats) -> Result<PathBuf> {
     let mut writer = ReportWriter::new(out, formats)?;
-    for case in &run.cases {
-        writer.case(run, case)?;
-    }
+    writer.cases(run, &run.cases)?;
     writer.finish(run)
 }
 
@@ -78,14 +77,15 @@ pub struct ReportWriter {
     /// Where the run's results came from, taken from the run when its first page is written
     /// (the input files and settings are complete before any case runs).
     provenance: Option<html::Provenance>,
-    /// The raster reused by every PNG.
-    canvas: Vec<u8>,
+    /// The rasters the PNGs are drawn on, each reused from chart to chart: one per chart drawn
+    /// at once (as many as the threads that render), not a fresh few megabytes for each.
+    canvases: Mutex<Vec<Vec<u8>>>,
 }
 
 impl ReportWriter {
     /// Stages the report folder `out` (refused as [`StagedDir::new`] refuses).
     pub fn new(out: &Path, formats: Formats) -> Result<Self> {
-        Ok(Self { staged: StagedDir::new(out)?, formats, provenance: None, canvas: Vec::new() })
+        Ok(Self { staged: StagedDir::new(out)?, formats, provenance: None, canvases: Mutex::new(Vec::new()) })
     }
 
     fn provenance(&mut self, run: &SuiteRun) -> Option<&html::Provenance> {
@@ -97,11 +97,29 @@ impl ReportWriter {
 
     /// Writes the folder of one case of `run` (none for `--format json`).
     pub fn case(&mut self, run: &SuiteRun, case: &CaseRun) -> Result<()> {
+        self.cases(run, std::slice::from_ref(case))
+    }
+
+    /// Writes the folders of `cases` of `run` (none for `--format json`), the cases drawn and
+    /// written in parallel on the current rayon pool: each case's files are its own, so they
+    /// are the same, byte for byte, on any number of threads. On errors, the first case's in
+    /// the order given.
+    pub fn cases(&mut self, run: &SuiteRun, cases: &[CaseRun]) -> Result<()> {
+        use rayon::prelude::*;
         let formats = self.formats;
         // A case folder only holds case files: none for `--format json`.
         if !(formats.csv || formats.png || formats.html) {
             return Ok(());
         }
+        self.provenance(run);
+        let this = &*self;
+        let done: Vec<Result<()>> = cases.par_iter().map(|case| this.case_files(run, case)).collect();
+        done.into_iter().collect()
+    }
+
+    /// A case's folder: its trace.csv, response.png and page, as the formats ask.
+    fn case_files(&self, run: &SuiteRun, case: &CaseRun) -> Result<()> {
+        let formats = self.formats;
         let dir = self.staged.subdir(Path::new(&case.score.id))?;
         if formats.csv {
             // The runner keeps a suite case's trace at `trace_interval_s` already; without one, a
@@ -113,16 +131,25 @@ impl ReportWriter {
             let path = dir.join(RESPONSE_PNG);
             let chart = plot::Chart::Case(Box::new(plot::CasePlot::new(case).map_err(|e| render_error(&path, &e))?));
             if formats.png {
-                let png = png::render_on(&chart, &mut self.canvas).map_err(|e| render_error(&path, &e))?;
+                let png = self.png(&chart).map_err(|e| render_error(&path, &e))?;
                 write_atomic(&path, &png)?;
             }
-            if let Some(prov) = self.provenance(run) {
+            if let Some(prov) = &self.provenance {
                 let page = dir.join(PAGE_FILE);
                 let svg = svg::render(&chart).map_err(|e| render_error(&page, &e))?;
                 write_atomic(&page, html::case_page(run, case, &svg, prov).as_bytes())?;
             }
         }
         Ok(())
+    }
+
+    /// The chart as PNG bytes, drawn on a canvas of the writer's that no other thread is using.
+    fn png(&self, chart: &plot::Chart) -> std::result::Result<Vec<u8>, plot::PlotError> {
+        let lock = || self.canvases.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut canvas = lock().pop().unwrap_or_default();
+        let png = png::render_on(chart, &mut canvas);
+        lock().push(canvas);
+        png
     }
 
     /// Writes the suite's charts and page and scores.json of the finished `run`, whose cases have
@@ -138,7 +165,7 @@ impl ReportWriter {
             if formats.png {
                 for (chart, name) in [(&lin, LINEARITY_PNG), (&tau, TAU_PNG)] {
                     let path = self.staged.path().join(name);
-                    let png = png::render_on(chart, &mut self.canvas).map_err(|e| render_error(&path, &e))?;
+                    let png = self.png(chart).map_err(|e| render_error(&path, &e))?;
                     write_atomic(&path, &png)?;
                 }
             }

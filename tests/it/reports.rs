@@ -785,12 +785,13 @@ fn the_report_written_case_by_case_is_the_report_of_the_finished_run() {
             inertia_score::runner::run_suite_reporting(
                 &suite,
                 inertia_score::runner::Keep::Reports,
-                &mut |run, case| {
-                    // The run so far: the cases before this one, every input file already.
+                &mut |run, cases| {
+                    // The run so far: the cases before this batch, every input file already.
                     assert_eq!(run.cases.len(), handed.len());
                     assert_eq!(run.inputs.len(), whole.inputs.len());
-                    handed.push(case.score.id.clone());
-                    writer.case(run, case)
+                    assert!(!cases.is_empty());
+                    handed.extend(cases.iter().map(|c| c.score.id.clone()));
+                    writer.cases(run, cases)
                 },
             )
         })
