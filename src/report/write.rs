@@ -223,13 +223,14 @@ fn walk(dir: &Path) -> Result<Vec<(String, Kind)>> {
 /// Builds the complete manifest of a folder the tool has just filled.
 fn manifest_of(dir: &Path) -> Result<Manifest> {
     let mut m = Manifest { state: State::Complete, pid: None, process_start: None, ..Manifest::staging() };
-    for (rel, kind) in walk(dir)? {
+    let entries = walk(dir)?;
+    let hashes = hashed(dir, &entries, |rel| rel != MANIFEST_FILE);
+    for ((rel, kind), hash) in entries.into_iter().zip(hashes) {
         match kind {
             Kind::Dir => m.dirs.push(rel),
             Kind::File if rel == MANIFEST_FILE => {}
             Kind::File => {
-                let p = dir.join(&rel);
-                let (bytes, sha256) = sha256_file(&p).map_err(|source| Error::Read { path: p, source })?;
+                let (bytes, sha256) = hash.expect("every other file is hashed")?;
                 m.files.push(FileEntry { path: rel, bytes, sha256 });
             }
             Kind::Other(what) => {
@@ -238,6 +239,26 @@ fn manifest_of(dir: &Path) -> Result<Manifest> {
         }
     }
     Ok(m)
+}
+
+/// The size and SHA-256 of each file of `entries` (under `dir`) that `wanted` names, in
+/// parallel on the current rayon pool (a report's bytes are nearly all in a few large files),
+/// in the entries' order; `None` for the others.
+fn hashed(
+    dir: &Path,
+    entries: &[(String, Kind)],
+    wanted: impl Fn(&str) -> bool + Sync,
+) -> Vec<Option<Result<(u64, String)>>> {
+    use rayon::prelude::*;
+    entries
+        .par_iter()
+        .map(|(rel, kind)| {
+            (matches!(kind, Kind::File) && wanted(rel)).then(|| {
+                let p = dir.join(rel);
+                sha256_file(&p).map_err(|source| Error::Read { path: p, source })
+            })
+        })
+        .collect()
 }
 
 /// How far [`manifest_foreign`] looks: names and sizes only, or the contents too.
@@ -253,7 +274,12 @@ fn manifest_foreign(dir: &Path, m: &Manifest) -> Result<Option<(String, String)>
 }
 
 fn manifest_foreign_at(dir: &Path, m: &Manifest, depth: Depth) -> Result<Option<(String, String)>> {
-    for (rel, kind) in walk(dir)? {
+    let entries = walk(dir)?;
+    // The contents of every listed file, hashed at once; then the entries are judged in order.
+    let listed_file = |rel: &str| depth == Depth::Contents && m.files.iter().any(|f| f.path == rel);
+    let mut hashes = hashed(dir, &entries, listed_file).into_iter();
+    for (rel, kind) in entries {
+        let hash = hashes.next().flatten();
         if rel == MANIFEST_FILE {
             continue;
         }
@@ -266,8 +292,10 @@ fn manifest_foreign_at(dir: &Path, m: &Manifest, depth: Depth) -> Result<Option<
                     let size =
                         fs::symlink_metadata(&p).map_err(|source| Error::Read { path: p.clone(), source })?.len();
                     let changed = size != f.bytes
-                        || depth == Depth::Contents
-                            && sha256_file(&p).map_err(|source| Error::Read { path: p, source })?.1 != f.sha256;
+                        || match hash {
+                            Some(h) => h?.1 != f.sha256,
+                            None => false,
+                        };
                     if changed {
                         return Ok(Some((rel, "was changed after inertia-score wrote it".to_owned())));
                     }
