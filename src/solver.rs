@@ -55,6 +55,14 @@ pub trait Dynamics {
     fn discrete_state(&self) -> u64 {
         0
     }
+    /// Whether [`Dynamics::after_step`] can still change anything (clamp a state, switch the
+    /// discrete state). Once it says false (a model without a hook, or whose one-off event has
+    /// fired) the integrator no longer calls the hook nor compares the state and the fingerprint
+    /// across it. It may turn false only with a switch of [`Dynamics::discrete_state`] (the
+    /// integrator asks again then) and never turns back. The default, true, is always right.
+    fn hook_active(&self) -> bool {
+        true
+    }
     /// What state `i` is, in words, for a message ("rotor speed ν").
     fn state_name(&self, i: usize) -> String {
         format!("state {i}")
@@ -491,8 +499,10 @@ fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
     // The grid points that are breakpoints, ascending, and the next of them (usize::MAX: none).
     let mut breaks = grid.breaks.iter().copied();
     let mut next_break = breaks.next().unwrap_or(usize::MAX);
-    // The model's discrete state as the last post-step hook left it (only the hook switches it).
+    // The model's discrete state as the last post-step hook left it (only the hook switches it),
+    // and whether the hook can still change anything.
     let mut fingerprint = sys.discrete_state();
+    let mut hooked = sys.hook_active();
     let ts = grid.times();
     let adaptive = method == Method::Adaptive;
     for (n, w) in ts.windows(2).enumerate() {
@@ -523,20 +533,27 @@ fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
                 });
             }
         }
-        // The state before the hook: an accepted prediction is still in `adams.predicted`.
-        let unhooked: &[f64] = if evaluated {
-            adams.predicted.as_ref()
-        } else {
-            rk.stage.as_mut().copy_from_slice(x);
-            rk.stage.as_ref()
+        // The post-step hook, while it can still change anything. A clamp that moved the state or
+        // a discrete switch breaks the history's smoothness, and the evaluation at the prediction
+        // no longer describes the state observed.
+        let same = !hooked || {
+            // The state before the hook: an accepted prediction is still in `adams.predicted`.
+            let unhooked: &[f64] = if evaluated {
+                adams.predicted.as_ref()
+            } else {
+                rk.stage.as_mut().copy_from_slice(x);
+                rk.stage.as_ref()
+            };
+            sys.after_step(t_next, &mut x[..dim]);
+            let before = std::mem::replace(&mut fingerprint, sys.discrete_state());
+            if fingerprint == before {
+                // Bit by bit, without an early exit: the comparison vectorises.
+                unhooked.iter().zip(x.iter()).fold(true, |ok, (a, b)| ok & (a.to_bits() == b.to_bits()))
+            } else {
+                hooked = sys.hook_active();
+                false
+            }
         };
-        sys.after_step(t_next, &mut x[..dim]);
-        // A clamp that moved the state or a discrete switch breaks the history's smoothness, and
-        // the evaluation at the prediction no longer describes the state observed. (Bit by bit,
-        // without an early exit: the comparison vectorises.)
-        let before = std::mem::replace(&mut fingerprint, sys.discrete_state());
-        let same = fingerprint == before
-            && unhooked.iter().zip(x.iter()).fold(true, |ok, (a, b)| ok & (a.to_bits() == b.to_bits()));
         if same {
             h_prev = h;
         } else {

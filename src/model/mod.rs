@@ -143,6 +143,11 @@ pub trait BusUnit {
     fn discrete_state(&self) -> u64 {
         0
     }
+    /// Whether [`BusUnit::after_step`] can still change anything
+    /// ([`crate::solver::Dynamics::hook_active`]).
+    fn hook_active(&self) -> bool {
+        true
+    }
     /// Electrical power delivered to the grid at time t, per unit of the unit's power base (a
     /// unit with an output delay delivers what its converter produced a delay earlier).
     fn electrical_power_pu(&self, t: f64, x: &[f64], nu_g: f64) -> f64;
@@ -205,6 +210,10 @@ impl<U: BusUnit> Dynamics for InfiniteBus<U> {
 
     fn discrete_state(&self) -> u64 {
         self.unit.discrete_state()
+    }
+
+    fn hook_active(&self) -> bool {
+        self.unit.hook_active()
     }
 
     fn state_name(&self, i: usize) -> String {

@@ -258,6 +258,11 @@ impl super::BusUnit for SyncMachine {
         p_e
     }
 
+    /// No clamp and no discrete state: the machine has no post-step hook.
+    fn hook_active(&self) -> bool {
+        false
+    }
+
     fn electrical_power_pu(&self, _t: f64, x: &[f64], nu_g: f64) -> f64 {
         self.electrical_power(x, nu_g)
     }

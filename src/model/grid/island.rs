@@ -175,6 +175,10 @@ impl<U: BusUnit> Dynamics for AggregatedIsland<U> {
         self.unit.discrete_state().rotate_left(1) ^ u64::from(self.load_on)
     }
 
+    fn hook_active(&self) -> bool {
+        self.unit.hook_active() || !self.load_on
+    }
+
     fn state_name(&self, i: usize) -> String {
         match i.checked_sub(self.n) {
             None => self.unit.state_name(i),
@@ -386,6 +390,11 @@ impl Dynamics for NetworkIsland {
 
     fn discrete_state(&self) -> u64 {
         u64::from(self.load_on)
+    }
+
+    /// The hook switches the load on, once.
+    fn hook_active(&self) -> bool {
+        !self.load_on
     }
 
     fn state_name(&self, i: usize) -> String {
