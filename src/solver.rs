@@ -229,15 +229,19 @@ const AB4: [f64; 4] = [55.0 / 24.0, -59.0 / 24.0, 37.0 / 24.0, -9.0 / 24.0];
 /// Milne's device: the predictor's local error is 251/270 of corrector − predictor.
 const MILNE: f64 = 251.0 / 270.0;
 
+/// Buffers of the history's ring: a power of two above the four derivatives and the free buffer,
+/// so that an index wraps by a mask.
+const RING: usize = 8;
+
 /// The last four derivatives on the grid, newest first, how many of them are usable, and a free
-/// buffer for the next. Every evaluation on the grid (a step's first stage, the Adams step's
-/// check at its end) writes its derivatives into the free buffer; taking them as the newest
-/// swaps it with the discarded f_{n−4}'s, and no derivative is copied.
+/// buffer for the next, in a ring of [`RING`] buffers: f_{n−j} is `f[(head + j) % RING]`, the
+/// free buffer the one before f_n. Every evaluation on the grid (a step's first stage, the Adams
+/// step's check at its end) writes its derivatives into the free buffer; taking them as the
+/// newest moves the head onto it, and no derivative is copied or swapped.
 struct History<B> {
-    f: [B; 4],
+    f: [B; RING],
     /// Index of f_n in `f`.
     head: usize,
-    free: B,
     /// How many consecutive derivatives on steps of length `h` are held (0..=4).
     valid: usize,
     h: f64,
@@ -245,14 +249,24 @@ struct History<B> {
 
 impl<B: Buffer> History<B> {
     fn new(dim: usize) -> Self {
-        Self { f: std::array::from_fn(|_| B::zeros(dim)), head: 0, free: B::zeros(dim), valid: 0, h: 0.0 }
+        Self { f: std::array::from_fn(|_| B::zeros(dim)), head: 0, valid: 0, h: 0.0 }
+    }
+
+    /// Index in `f` of the free buffer.
+    fn free_at(&self) -> usize {
+        (self.head + RING - 1) % RING
+    }
+
+    /// The free buffer, where the next evaluation on the grid writes its derivatives.
+    fn free(&mut self) -> &mut [f64] {
+        let i = self.free_at();
+        self.f[i].as_mut()
     }
 
     /// Takes the derivatives in the free buffer as f_n, reached by a step of length `h_prev` (0:
     /// the history starts again here).
     fn push(&mut self, h_prev: f64) {
-        self.head = (self.head + 3) % 4;
-        std::mem::swap(&mut self.f[self.head], &mut self.free);
+        self.head = self.free_at();
         // The usual case first: one more step of the same length.
         if h_prev > 0.0 && self.valid > 1 && !((h_prev - self.h).abs() > 1e-9 * self.h) {
             self.valid = (self.valid + 1).min(4);
@@ -266,7 +280,7 @@ impl<B: Buffer> History<B> {
 
     /// f_{n−j}.
     fn at(&self, j: usize) -> &[f64] {
-        self.f[(self.head + j) % 4].as_ref()
+        self.f[(self.head + j) % RING].as_ref()
     }
 }
 
@@ -309,29 +323,33 @@ impl<B: Buffer> Adams<B> {
         }
         // Every slice cut to the buffers' length: the loops know their bounds.
         let n = x.len();
-        let (f, head, k) = (&hist.f, hist.head, hist.free.as_mut());
-        let at = |j: usize| &f[(head + j) % 4].as_ref()[..n];
-        let (f0, f1, f2, f3) = (at(0), at(1), at(2), at(3));
+        // The ring's indices, taken once: f_n … f_{n−3} and the free buffer.
+        let (head, free) = (hist.head, hist.free_at());
+        let ring = &mut hist.f;
         let predicted = &mut self.predicted.as_mut()[..n];
-        for (((((p, &xi), a), b), c), d) in predicted.iter_mut().zip(&*x).zip(f0).zip(f1).zip(f2).zip(f3) {
-            *p = xi + h * (AB4[0] * a + AB4[1] * b + AB4[2] * c + AB4[3] * d);
+        {
+            let at = |j: usize| &ring[(head + j) % RING].as_ref()[..n];
+            let (f0, f1, f2, f3) = (at(0), at(1), at(2), at(3));
+            for (((((p, &xi), a), b), c), d) in predicted.iter_mut().zip(&*x).zip(f0).zip(f1).zip(f2).zip(f3) {
+                *p = xi + h * (AB4[0] * a + AB4[1] * b + AB4[2] * c + AB4[3] * d);
+            }
         }
         let d = self.dim;
-        evaluate(sys, t_next, &predicted[..d], &mut k[..d], row);
+        evaluate(sys, t_next, &predicted[..d], &mut ring[free].as_mut()[..d], row);
+        let at = |j: usize| &ring[(head + j) % RING].as_ref()[..n];
+        let (f0, f1, f2, f3, k) = (at(0), at(1), at(2), at(3), at(RING - 1));
         // Corrector − predictor is (9h/24)·(f_{n+1} − 4f_n + 6f_{n−1} − 4f_{n−2} + f_{n−3}), the
         // AM4 and AB4 weights subtracted: the fourth difference of the derivatives, without the
         // cancellation of x in (x + …) − (x + …).
         let scale = MILNE * 9.0 / 24.0 * h;
         // Every state is tested (no early exit: the loop stays branch-free).
-        let accepted = predicted.iter().zip(&k[..n]).zip(f0).zip(f1).zip(f2).zip(f3).fold(
-            true,
-            |ok, (((((&p, &k), a), b), c), d)| {
+        let accepted =
+            predicted.iter().zip(k).zip(f0).zip(f1).zip(f2).zip(f3).fold(true, |ok, (((((&p, &k), a), b), c), d)| {
                 let fourth = (k + d) - 4.0 * (a + c) + 6.0 * b;
                 // A non-finite value fails the test: RK4 then takes the step (and the run stops
                 // there, naming the state).
                 ok & p.is_finite() & ((scale * fourth).abs() <= AB_TOLERANCE * p.abs().max(1.0))
-            },
-        );
+            });
         if accepted {
             x.copy_from_slice(predicted);
             self.backoff = 0;
@@ -508,7 +526,7 @@ fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
     for (n, w) in ts.windows(2).enumerate() {
         let (t, t_next) = (w[0], w[1]);
         if !evaluated {
-            evaluate(sys, t, &x[..dim], &mut adams.history.free.as_mut()[..dim], rec.row(n));
+            evaluate(sys, t, &x[..dim], &mut adams.history.free()[..dim], rec.row(n));
         }
         observe(sys, t, &x[..dim]);
         if n == next_break {
@@ -566,7 +584,7 @@ fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
         let row = rec.row(last);
         // Without a recorder the last point needs no evaluation.
         if !row.is_empty() {
-            sys.derivatives_recorded(ts[last], &x[..dim], &mut adams.history.free.as_mut()[..dim], row);
+            sys.derivatives_recorded(ts[last], &x[..dim], &mut adams.history.free()[..dim], row);
         }
     }
     observe(sys, ts[last], &x[..dim]);
