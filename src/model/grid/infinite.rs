@@ -17,6 +17,8 @@ pub struct FrequencyProfile {
     times_s: Vec<f64>,
     deviation_hz: Vec<f64>,
     nominal_hz: f64,
+    /// The last point (t, Δf), from which the deviation is held; NaN without points.
+    held: (f64, f64),
     /// Index of the segment of the last lookup (`times_s[i] <= t < times_s[i + 1]`).
     cursor: Cell<usize>,
     /// The last (t, ν_g) asked for: the post-step hook and the next step's first stage ask for
@@ -36,10 +38,12 @@ impl FrequencyProfile {
     /// `points` have strictly increasing times (checked at load time) and may start at any time
     /// and deviation; before the first point the deviation is that of the first point.
     pub fn new(points: &[[f64; 2]], nominal_hz: f64) -> Self {
+        let held = points.last().map_or((f64::NAN, f64::NAN), |p| (p[0], p[1]));
         Self {
             times_s: points.iter().map(|p| p[0]).collect(),
             deviation_hz: points.iter().map(|p| p[1]).collect(),
             nominal_hz,
+            held,
             cursor: Cell::new(0),
             last: Cell::new((f64::NAN, f64::NAN)),
         }
@@ -49,11 +53,10 @@ impl FrequencyProfile {
     /// and after the last (as `inertia_metrics::numeric::interpolate`, bit for bit).
     pub fn deviation_hz(&self, t: f64) -> f64 {
         // Held from the last point on (most of a run, once the event is over): the interpolation's
-        // value there, without its search.
-        if let (Some(&t_end), Some(&d_end)) = (self.times_s.last(), self.deviation_hz.last()) {
-            if t >= t_end {
-                return d_end;
-            }
+        // value there, without its search. (Never with no points: nothing is at or after NaN.)
+        let (t_end, d_end) = self.held;
+        if t >= t_end {
+            return d_end;
         }
         let mut i = self.cursor.get();
         let d = interpolate_from(&self.times_s, &self.deviation_hz, t, &mut i);
