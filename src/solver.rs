@@ -245,11 +245,13 @@ struct History<B> {
     /// How many consecutive derivatives on steps of length `h` are held (0..=4).
     valid: usize,
     h: f64,
+    /// The tolerance of a step's length against `h`, 1e-9·h (set with it).
+    tol: f64,
 }
 
 impl<B: Buffer> History<B> {
     fn new(dim: usize) -> Self {
-        Self { f: std::array::from_fn(|_| B::zeros(dim)), head: 0, valid: 0, h: 0.0 }
+        Self { f: std::array::from_fn(|_| B::zeros(dim)), head: 0, valid: 0, h: 0.0, tol: 0.0 }
     }
 
     /// Index in `f` of the free buffer.
@@ -268,12 +270,12 @@ impl<B: Buffer> History<B> {
     fn push(&mut self, h_prev: f64) {
         self.head = self.free_at();
         // The usual case first: one more step of the same length.
-        if h_prev > 0.0 && self.valid > 1 && !((h_prev - self.h).abs() > 1e-9 * self.h) {
+        if h_prev > 0.0 && self.valid > 1 && !((h_prev - self.h).abs() > self.tol) {
             self.valid = (self.valid + 1).min(4);
         } else if !(h_prev > 0.0) || self.valid == 0 {
             self.valid = 1;
         } else {
-            self.h = h_prev;
+            (self.h, self.tol) = (h_prev, 1e-9 * h_prev);
             self.valid = 2;
         }
     }
@@ -310,7 +312,7 @@ impl<B: Buffer> Adams<B> {
     /// new state, and the result is true. Otherwise `x` is left as it was.
     fn try_step<D: Dynamics + ?Sized>(&mut self, sys: &D, t_next: f64, h: f64, x: &mut [f64], row: &mut [f64]) -> bool {
         let hist = &mut self.history;
-        if hist.valid < 4 || (h - hist.h).abs() > 1e-9 * hist.h {
+        if hist.valid < 4 || (h - hist.h).abs() > hist.tol {
             (self.skip, self.backoff) = (0, 0);
             return false;
         }
