@@ -236,6 +236,8 @@ impl super::BusUnit for SyncMachine {
         bases: super::Bases,
         extra: &mut [f64],
     ) -> f64 {
+        // One bounds check for δ and ν (the sine's argument would check δ's alone first).
+        let &[_, _, ..] = x else { panic!("the machine's state holds δ and ν") };
         // The sine first: little is live across its call.
         let p_sync = self.synchronous_power(x);
         let p_m = self.mechanical_power(x);
