@@ -114,16 +114,30 @@ impl TraceRecorder {
 
     /// Moves the first `rows` rows of the block into the columns, two columns a pass over the
     /// rows: both grown first, each row's two values are read together and written in place (a
-    /// third of the instructions of a column at a time), the last column alone when the width is
-    /// odd. Out of line, so that [`Recorder::row`] is small enough to be inlined into the
-    /// integrator's step.
+    /// third of the instructions of a column at a time). With an odd width the last pass takes
+    /// three columns, so that no column has a pass of its own (one value a row costs most of
+    /// what three do). Out of line, so that [`Recorder::row`] is small enough to be inlined into
+    /// the integrator's step.
     #[inline(never)]
     fn flush(&mut self, rows: usize) {
         let w = self.width;
         let block = &self.block[..rows * w];
-        for (pair, cols) in self.columns.chunks_mut(2).enumerate() {
-            let j = 2 * pair;
-            match cols {
+        let mut j = 0;
+        let mut cols = &mut self.columns[..];
+        while !cols.is_empty() {
+            let take = if cols.len() == 3 { 3 } else { cols.len().min(2) };
+            let (now, rest) = cols.split_at_mut(take);
+            match now {
+                [a, b, c] => {
+                    let at = a.len();
+                    for col in [&mut *a, &mut *b, &mut *c] {
+                        col.resize(at + rows, 0.0);
+                    }
+                    let cells = a[at..].iter_mut().zip(&mut b[at..]).zip(&mut c[at..]);
+                    for (((a, b), c), r) in cells.zip(block.chunks_exact(w)) {
+                        (*a, *b, *c) = (r[j], r[j + 1], r[j + 2]);
+                    }
+                }
                 [a, b] => {
                     let at = a.len();
                     a.resize(at + rows, 0.0);
@@ -133,8 +147,10 @@ impl TraceRecorder {
                     }
                 }
                 [a] => a.extend(block.chunks_exact(w).map(|r| r[j])),
-                _ => unreachable!("chunks of at most two columns"),
+                _ => unreachable!("passes of one to three columns"),
             }
+            j += take;
+            cols = rest;
         }
     }
 
