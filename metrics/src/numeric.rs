@@ -239,15 +239,32 @@ pub fn median_in_place(v: &mut [f64]) -> Option<f64> {
 /// (1.4826·MAD/√6): a smooth signal hardly moves a second difference, an event's kinks are too
 /// few to move a median, so the estimate is the recorder's noise alone (0 for a simulation).
 pub fn noise_sigma(y: &[f64]) -> f64 {
-    // The magnitudes as their bit patterns: for non-negative floats (NaN excepted) the integer
-    // order is the numeric order, and an integer selection is cheaper than `total_cmp`'s.
-    let mut d2: Vec<u64> = y.windows(3).map(|w| (w[2] - 2.0 * w[1] + w[0]).abs().to_bits()).collect();
-    if d2.is_empty() {
+    let second_difference = |w: &[f64]| w[2] - 2.0 * w[1] + w[0];
+    let of_median = |m: f64| 1.4826 * m / 6f64.sqrt();
+    let n = y.len().saturating_sub(2);
+    if n == 0 {
         return 0.0;
     }
-    let k = d2.len() / 2;
+    let k = n / 2;
+    // A simulation's signal is mostly exactly flat: where more than `k` second differences are
+    // exactly 0, so is the median (the k-th smallest magnitude), which a count finds without
+    // the selection. It gives up as soon as too few are left to be zeros (a recorder's noise).
+    let mut zeros = 0;
+    for (i, w) in y.windows(3).enumerate() {
+        if second_difference(w) == 0.0 {
+            zeros += 1;
+            if zeros > k {
+                return of_median(0.0);
+            }
+        } else if i + 1 - zeros > n - k - 1 {
+            break;
+        }
+    }
+    // The magnitudes as their bit patterns: for non-negative floats (NaN excepted) the integer
+    // order is the numeric order, and an integer selection is cheaper than `total_cmp`'s.
+    let mut d2: Vec<u64> = y.windows(3).map(|w| second_difference(w).abs().to_bits()).collect();
     let (_, m, _) = d2.select_nth_unstable(k);
-    1.4826 * f64::from_bits(*m) / 6f64.sqrt()
+    of_median(f64::from_bits(*m))
 }
 
 /// Solves the dense linear system `a·x = b` (row-major `n×n`) by Gaussian elimination with
@@ -285,6 +302,25 @@ pub fn solve_dense(a: &mut [f64], b: &mut [f64], n: usize) -> Option<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The count of exact zeros gives the selection's median, to the bit: with one zero too few
+    /// for the median, just enough, and on noise with no zero at all.
+    #[test]
+    fn noise_sigma_is_the_median_whether_counted_or_selected() {
+        let selected = |y: &[f64]| {
+            let mut d2: Vec<f64> = y.windows(3).map(|w| (w[2] - 2.0 * w[1] + w[0]).abs()).collect();
+            1.4826 * median_in_place(&mut d2).unwrap() / 6f64.sqrt()
+        };
+        let noise = |i: usize| ((i * 7919) % 13) as f64 * 1e-3;
+        for n in [3, 4, 11, 12, 101] {
+            let d = n - 2;
+            for flat in [d / 2, d / 2 + 1, 0, d] {
+                // `flat` samples' worth of exact zeros, then noise.
+                let y: Vec<f64> = (0..n).map(|i| if i < flat + 2 { 50.0 } else { 50.0 + noise(i) }).collect();
+                assert_eq!(noise_sigma(&y).to_bits(), selected(&y).to_bits(), "{n} samples, {flat} flat");
+            }
+        }
+    }
 
     /// The median step is the one `median_in_place` selects among the steps, to the bit: on a
     /// step grid's rounded steps, on steps of both signs, zeros of both signs, infinities and NaNs.
