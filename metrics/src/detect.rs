@@ -56,47 +56,84 @@ impl DetectOptions {
 /// well below the slopes of interest for records of any practical length.
 pub fn sliding_rocof(t: &[f64], y: &[f64], window_s: f64) -> Vec<Option<f64>> {
     let n = t.len();
-    let mut out = vec![None; n];
     if n < 2 || !(window_s > 0.0) {
-        return out;
+        return vec![None; n];
     }
-    let (t0, y0) = (t[0], y[0]);
-    let mut st = vec![0.0; n + 1];
-    let mut sy = vec![0.0; n + 1];
-    let mut stt = vec![0.0; n + 1];
-    let mut sty = vec![0.0; n + 1];
-    for i in 0..n {
-        let (a, b) = (t[i] - t0, y[i] - y0);
-        st[i + 1] = st[i] + a;
-        sy[i + 1] = sy[i] + b;
-        stt[i + 1] = stt[i] + a * a;
-        sty[i + 1] = sty[i] + a * b;
-    }
-    let half = 0.5 * window_s;
-    let eps = 1e-9 * window_s;
+    let sums = SlidingRocof::new(t, y, window_s);
     let (mut lo, mut hi) = (0usize, 0usize);
-    for i in 0..n {
-        if t[i] - half < t[0] - eps || t[i] + half > t[n - 1] + eps {
-            continue;
+    (0..n)
+        .map(|i| {
+            let (from, to) = sums.edges(i)?;
+            // The edges only move forward: walked on from the last sample's.
+            while t[lo] < from {
+                lo += 1;
+            }
+            while hi < n && t[hi] <= to {
+                hi += 1;
+            }
+            sums.slope(lo, hi)
+        })
+        .collect()
+}
+
+/// The prefix sums behind [`sliding_rocof`], for a caller that asks for a few samples' RoCoF
+/// only (the onset search going back from a window's start stops within a window's length):
+/// the same number at each sample, without the slopes nobody reads.
+struct SlidingRocof<'a> {
+    t: &'a [f64],
+    /// Σ (t − t₀), Σ (y − y₀), Σ (t − t₀)², Σ (t − t₀)(y − y₀) over the samples before each index.
+    sums: Vec<[f64; 4]>,
+    half: f64,
+    eps: f64,
+}
+
+impl<'a> SlidingRocof<'a> {
+    /// At least two samples and a positive window.
+    fn new(t: &'a [f64], y: &[f64], window_s: f64) -> Self {
+        let (t0, y0) = (t[0], y[0]);
+        let mut sums = Vec::with_capacity(t.len() + 1);
+        let mut s = [0.0; 4];
+        sums.push(s);
+        for (&ti, &yi) in t.iter().zip(y) {
+            let (a, b) = (ti - t0, yi - y0);
+            s = [s[0] + a, s[1] + b, s[2] + a * a, s[3] + a * b];
+            sums.push(s);
         }
-        while t[lo] < t[i] - half - eps {
-            lo += 1;
+        Self { t, sums, half: 0.5 * window_s, eps: 1e-9 * window_s }
+    }
+
+    /// The times between which the samples of sample `i`'s window lie (`from` ≤ t ≤ `to`);
+    /// `None` where the window reaches outside the record.
+    fn edges(&self, i: usize) -> Option<(f64, f64)> {
+        let (t, half, eps) = (self.t, self.half, self.eps);
+        if t[i] - half < t[0] - eps || t[i] + half > t[t.len() - 1] + eps {
+            return None;
         }
-        while hi < n && t[hi] <= t[i] + half + eps {
-            hi += 1;
-        }
+        Some((t[i] - half - eps, t[i] + half + eps))
+    }
+
+    /// The slope over the samples `lo..hi`.
+    fn slope(&self, lo: usize, hi: usize) -> Option<f64> {
         let m = (hi - lo) as f64;
         if m < 2.0 {
-            continue;
+            return None;
         }
-        let (s_t, s_y) = (st[hi] - st[lo], sy[hi] - sy[lo]);
-        let sxx = (stt[hi] - stt[lo]) - s_t * s_t / m;
-        let sxy = (sty[hi] - sty[lo]) - s_t * s_y / m;
+        let (a, b) = (self.sums[lo], self.sums[hi]);
+        let (s_t, s_y) = (b[0] - a[0], b[1] - a[1]);
+        let sxx = (b[2] - a[2]) - s_t * s_t / m;
+        let sxy = (b[3] - a[3]) - s_t * s_y / m;
         if sxx > 0.0 {
-            out[i] = Some(sxy / sxx).filter(|v| v.is_finite());
+            Some(sxy / sxx).filter(|v| v.is_finite())
+        } else {
+            None
         }
     }
-    out
+
+    /// [`sliding_rocof`] at sample `i`, its window's samples found by bisection.
+    fn at(&self, i: usize) -> Option<f64> {
+        let (from, to) = self.edges(i)?;
+        self.slope(self.t.partition_point(|&x| x < from), self.t.partition_point(|&x| x <= to))
+    }
 }
 
 /// A sliding RoCoF window of `window_s`, widened on a coarse record to hold at least three
@@ -132,11 +169,12 @@ pub fn onset_before(trace: &Trace, start_s: f64, rocof_hz_per_s: f64) -> f64 {
     let sigma_rocof = noise_sigma(f) * (12.0 / (samples * w * w)).sqrt();
     let threshold = (ONSET_NOISE_FACTOR * sigma_rocof).max(ONSET_MIN_FRACTION * rocof_hz_per_s.abs());
     let hi = t.partition_point(|&x| x <= start_s + w).max(2).min(t.len());
-    let r = sliding_rocof(&t[..hi], &f[..hi], w);
+    // Only the samples from the window's start back to the onset are asked for.
+    let r = SlidingRocof::new(&t[..hi], &f[..hi], w);
     let i0 = t.partition_point(|&x| x <= start_s).saturating_sub(1).min(hi - 1);
     let mut onset = t[i0];
     for i in (0..=i0).rev() {
-        match r[i] {
+        match r.at(i) {
             Some(v) if v.abs() >= threshold => onset = t[i],
             Some(_) => return t[i],
             None => break,
