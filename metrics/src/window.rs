@@ -492,11 +492,14 @@ fn local_rocof(t: &[f64], f: &[f64], range: std::ops::Range<usize>, a: f64, b: f
         return Vec::new();
     }
     let (tr, fr) = (t[lo], f[lo]);
-    let mut sums = vec![[0.0; 4]; n + 1];
-    for k in 0..n {
-        let (x, y) = (t[lo + k] - tr, f[lo + k] - fr);
-        let s = sums[k];
-        sums[k + 1] = [s[0] + x, s[1] + y, s[2] + x * x, s[3] + x * y];
+    // Built by push: a zeroed buffer would be written twice (calloc's memset, then the sums).
+    let mut sums = Vec::with_capacity(n + 1);
+    let mut s = [0.0; 4];
+    sums.push(s);
+    for (&ti, &fi) in t[lo..hi].iter().zip(&f[lo..hi]) {
+        let (x, y) = (ti - tr, fi - fr);
+        s = [s[0] + x, s[1] + y, s[2] + x * x, s[3] + x * y];
+        sums.push(s);
     }
     let ts = &t[lo..hi];
     // A sample on the window's edge is in it, to a thousandth of a step: on a wall clock
