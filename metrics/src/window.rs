@@ -507,12 +507,14 @@ fn local_rocof(t: &[f64], f: &[f64], range: std::ops::Range<usize>, a: f64, b: f
     // rounding decide which edge samples counted (the response time moved by 18 ms with the
     // clock).
     let tol = if n > 1 { 1e-3 * (ts[n - 1] - ts[0]) / (n - 1) as f64 } else { 0.0 }.max(1e-12);
+    // Each sample's window edges lie a sample or so from the previous one's: walked to from there.
+    let (mut from, mut to) = (0, 0);
     let mut out: Vec<f64> = (0..n)
         .map(|k| {
             let c = ts[k];
             let half = (0.5 * window_s).min(c - a).min(b - c);
-            let from = ts.partition_point(|&x| x < c - half - tol);
-            let to = ts.partition_point(|&x| x <= c + half + tol);
+            let from = partition_from(ts, &mut from, |x| x < c - half - tol);
+            let to = partition_from(ts, &mut to, |x| x <= c + half + tol);
             let m = to.saturating_sub(from) as f64;
             let (s0, s1) = (sums[from], sums[to.max(from)]);
             let (st, sf, stt, stf) = (s1[0] - s0[0], s1[1] - s0[1], s1[2] - s0[2], s1[3] - s0[3]);
@@ -533,6 +535,21 @@ fn local_rocof(t: &[f64], f: &[f64], range: std::ops::Range<usize>, a: f64, b: f
         out[last + 1..].fill(v);
     }
     out
+}
+
+/// `ts.partition_point(below)` (`ts` increasing, `below` true on a prefix of it), walked to from
+/// `*near` (the last answer, kept there for the next): the same index whichever way, and however
+/// far, the edge moved since.
+fn partition_from(ts: &[f64], near: &mut usize, below: impl Fn(f64) -> bool) -> usize {
+    let mut i = (*near).min(ts.len());
+    while i < ts.len() && below(ts[i]) {
+        i += 1;
+    }
+    while i > 0 && !below(ts[i - 1]) {
+        i -= 1;
+    }
+    *near = i;
+    i
 }
 
 /// Time after the window start at which `excess(i) = sign·ΔP − target` first reaches 0 and
@@ -1021,6 +1038,22 @@ fn speed_metrics(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &Win
 mod tests {
     use super::*;
     use crate::verdict::Thresholds;
+
+    /// The walk finds `partition_point`'s index from any start, edges moving either way.
+    #[test]
+    fn partition_from_is_partition_point_from_anywhere() {
+        let ts: Vec<f64> = (0..50).map(|i| f64::from(i) * 0.1).collect();
+        let mut near = 0;
+        for edge in [-1.0, 0.0, 0.25, 0.3, 2.0, 1.95, 4.9, 9.0, 0.05, 4.85] {
+            let want = ts.partition_point(|&x| x < edge);
+            assert_eq!(partition_from(&ts, &mut near, |x| x < edge), want, "edge {edge}");
+            assert_eq!(near, want);
+            for start in [0, 7, 50, 99] {
+                let mut from = start;
+                assert_eq!(partition_from(&ts, &mut from, |x| x <= edge), ts.partition_point(|&x| x <= edge));
+            }
+        }
+    }
 
     #[test]
     fn held_back_integral_gives_each_interval_its_end_sample() {
