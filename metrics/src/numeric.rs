@@ -123,13 +123,26 @@ pub struct LineFit {
     pub slope: f64,
     pub t_mean: f64,
     pub y_mean: f64,
-    /// Standard error of the slope (0 for an exact fit, `NaN` with fewer than 3 points).
-    pub slope_std_error: f64,
 }
 
 impl LineFit {
     pub fn at(&self, t: f64) -> f64 {
         self.y_mean + self.slope * (t - self.t_mean)
+    }
+
+    /// Standard error of the slope of this [`fit_line`] of `y` over `[a, b]` (0 for an exact
+    /// fit, `NaN` with fewer than 3 points). On request: it takes a pass of its own over the
+    /// samples, and the fits of a window's RoCoF do not need it.
+    pub fn slope_std_error(&self, t: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
+        let r = sample_range(t, a, b, true);
+        if r.len() < 3 {
+            return f64::NAN;
+        }
+        let (ts, ys) = (&t[r.clone()], &y[r]);
+        let n = ts.len() as f64;
+        let var_t = ts.iter().map(|&ti| (ti - self.t_mean) * (ti - self.t_mean)).sum::<f64>() / n;
+        let sse: f64 = ts.iter().zip(ys).map(|(&ti, &yi)| (yi - self.at(ti)).powi(2)).sum();
+        (sse / (n - 2.0) / (var_t * n)).sqrt()
     }
 }
 
@@ -151,21 +164,7 @@ pub fn fit_line(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<LineFit> {
         return None;
     }
     let cov = ts.iter().zip(ys).map(|(&ti, &yi)| (ti - t_mean) * (yi - y_mean)).sum::<f64>() / n;
-    let slope = cov / var_t;
-    let slope_std_error = if ts.len() > 2 {
-        let sse: f64 = ts
-            .iter()
-            .zip(ys)
-            .map(|(&ti, &yi)| {
-                let e = yi - (y_mean + slope * (ti - t_mean));
-                e * e
-            })
-            .sum();
-        (sse / (n - 2.0) / (var_t * n)).sqrt()
-    } else {
-        f64::NAN
-    };
-    Some(LineFit { slope, t_mean, y_mean, slope_std_error })
+    Some(LineFit { slope: cov / var_t, t_mean, y_mean })
 }
 
 /// Least-squares line through the frequency *as read between samples*: the straight line between
@@ -174,7 +173,7 @@ pub fn fit_line(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<LineFit> {
 /// weights each interval by its length, and a window edge between samples counts only the part
 /// of its interval inside. Exact: each interval's moment ∫(t − t̄)·y dt has a quadratic
 /// integrand, which Simpson's rule integrates exactly. `None` for an empty interval or fewer
-/// than two samples. The slope's standard error is not defined (`NaN`).
+/// than two samples.
 pub fn fit_interpolant(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<LineFit> {
     if !(b > a) || t.len() < 2 {
         return None;
@@ -195,7 +194,7 @@ pub fn fit_interpolant(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<LineFit> 
     }
     // ∫(t − t̄)² dt over [a, b].
     let slope = moment / (len * len * len / 12.0);
-    Some(LineFit { slope, t_mean: c, y_mean: area / len, slope_std_error: f64::NAN })
+    Some(LineFit { slope, t_mean: c, y_mean: area / len })
 }
 
 /// Median of the sample steps, s (the sample period of a recorder, robust to gaps); 0 for fewer
@@ -394,7 +393,7 @@ mod tests {
         let y: Vec<f64> = t.iter().map(|&ti| 50.0 - 2.0 * ti).collect();
         let fit = fit_line(&t, &y, 0.0, 1.0).unwrap();
         assert!((fit.slope + 2.0).abs() < 1e-12);
-        assert!(fit.slope_std_error < 1e-9);
+        assert!(fit.slope_std_error(&t, &y, 0.0, 1.0) < 1e-9);
         assert!((fit.at(1.0) - 48.0).abs() < 1e-12);
         assert!(fit_line(&t, &y, 2.0, 3.0).is_none());
     }
