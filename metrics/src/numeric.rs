@@ -248,15 +248,19 @@ pub fn noise_sigma(y: &[f64]) -> f64 {
     // A simulation's signal is mostly exactly flat: where more than `k` second differences are
     // exactly 0, so is the median (the k-th smallest magnitude), which a count finds without
     // the selection. It gives up as soon as too few are left to be zeros (a recorder's noise).
-    let mut zeros = 0;
-    for (i, w) in y.windows(3).enumerate() {
-        if second_difference(w) == 0.0 {
+    // (Three shifted slices, not `windows(3)`: a tighter loop, the same numbers.)
+    let (mut zeros, mut others) = (0, 0);
+    for ((&y0, &y1), &y2) in y.iter().zip(&y[1..]).zip(&y[2..]) {
+        if second_difference(&[y0, y1, y2]) == 0.0 {
             zeros += 1;
             if zeros > k {
                 return of_median(0.0);
             }
-        } else if i + 1 - zeros > n - k - 1 {
-            break;
+        } else {
+            others += 1;
+            if others > n - k - 1 {
+                break;
+            }
         }
     }
     // The magnitudes as their bit patterns: for non-negative floats (NaN excepted) the integer
