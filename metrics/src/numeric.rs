@@ -155,16 +155,25 @@ pub fn fit_line(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<LineFit> {
     }
     let ts = &t[r.clone()];
     let ys = &y[r];
-    // Two-pass means and moments (statrs is kept for the distributions, not for sums).
+    // Two-pass means and moments (statrs is kept for the distributions, not for sums), a pass's
+    // two sums side by side: each added in the order `Iterator::sum` adds it, from its −0.
     let n = ts.len() as f64;
-    let t_mean = ts.iter().sum::<f64>() / n;
-    let y_mean = ys.iter().sum::<f64>() / n;
-    let var_t = ts.iter().map(|&ti| (ti - t_mean) * (ti - t_mean)).sum::<f64>() / n;
+    let (mut sum_t, mut sum_y) = (-0.0, -0.0);
+    for (&ti, &yi) in ts.iter().zip(ys) {
+        sum_t += ti;
+        sum_y += yi;
+    }
+    let (t_mean, y_mean) = (sum_t / n, sum_y / n);
+    let (mut sum_tt, mut sum_ty) = (-0.0, -0.0);
+    for (&ti, &yi) in ts.iter().zip(ys) {
+        sum_tt += (ti - t_mean) * (ti - t_mean);
+        sum_ty += (ti - t_mean) * (yi - y_mean);
+    }
+    let var_t = sum_tt / n;
     if !(var_t > 0.0) {
         return None;
     }
-    let cov = ts.iter().zip(ys).map(|(&ti, &yi)| (ti - t_mean) * (yi - y_mean)).sum::<f64>() / n;
-    Some(LineFit { slope: cov / var_t, t_mean, y_mean })
+    Some(LineFit { slope: (sum_ty / n) / var_t, t_mean, y_mean })
 }
 
 /// Least-squares line through the frequency *as read between samples*: the straight line between
