@@ -15,7 +15,7 @@
 //! Every segment of the fit whose slope reaches the threshold is a [`Window`] of kind `Ramp`, so
 //! a down-then-up event gives two windows sharing their middle breakpoint, like the profile.
 
-use crate::numeric::{median_in_place, noise_sigma, solve_dense};
+use crate::numeric::{median_in_place, noise_sigma, prefix_line_sums, solve_dense};
 use crate::scorecard::DetectedEvent;
 use crate::trace::Trace;
 use crate::window::{Window, WindowKind};
@@ -81,7 +81,7 @@ pub fn sliding_rocof(t: &[f64], y: &[f64], window_s: f64) -> Vec<Option<f64>> {
 /// the same number at each sample, without the slopes nobody reads.
 struct SlidingRocof<'a> {
     t: &'a [f64],
-    /// Σ (t − t₀), Σ (y − y₀), Σ (t − t₀)², Σ (t − t₀)(y − y₀) over the samples before each index.
+    /// [`prefix_line_sums`] of the samples.
     sums: Vec<[f64; 4]>,
     half: f64,
     eps: f64,
@@ -90,16 +90,7 @@ struct SlidingRocof<'a> {
 impl<'a> SlidingRocof<'a> {
     /// At least two samples and a positive window.
     fn new(t: &'a [f64], y: &[f64], window_s: f64) -> Self {
-        let (t0, y0) = (t[0], y[0]);
-        let mut sums = Vec::with_capacity(t.len() + 1);
-        let mut s = [0.0; 4];
-        sums.push(s);
-        for (&ti, &yi) in t.iter().zip(y) {
-            let (a, b) = (ti - t0, yi - y0);
-            s = [s[0] + a, s[1] + b, s[2] + a * a, s[3] + a * b];
-            sums.push(s);
-        }
-        Self { t, sums, half: 0.5 * window_s, eps: 1e-9 * window_s }
+        Self { t, sums: prefix_line_sums(t, y), half: 0.5 * window_s, eps: 1e-9 * window_s }
     }
 
     /// The times between which the samples of sample `i`'s window lie (`from` ≤ t ≤ `to`);

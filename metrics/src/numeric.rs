@@ -176,6 +176,24 @@ pub fn fit_line(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<LineFit> {
     Some(LineFit { slope: (sum_ty / n) / var_t, t_mean, y_mean })
 }
 
+/// Prefix sums of a least-squares line's moments through `(t, y)`, shifted to the first sample
+/// (x = t − t₀, v = y − y₀, which keeps a difference of two sums well above its rounding): entry
+/// `k` is [Σx, Σv, Σx², Σxv] over the first `k` samples, so `t.len() + 1` entries from zeros.
+pub fn prefix_line_sums(t: &[f64], y: &[f64]) -> Vec<[f64; 4]> {
+    let mut s = [0.0; 4];
+    let mut sums = Vec::with_capacity(t.len() + 1);
+    sums.push(s);
+    let (Some(&t0), Some(&y0)) = (t.first(), y.first()) else { return sums };
+    // Extended from an iterator of known length: no zeroed buffer to overwrite, no capacity check
+    // per entry.
+    sums.extend(t.iter().zip(y).map(|(&ti, &yi)| {
+        let (x, v) = (ti - t0, yi - y0);
+        s = [s[0] + x, s[1] + v, s[2] + x * x, s[3] + x * v];
+        s
+    }));
+    sums
+}
+
 /// Least-squares line through the frequency *as read between samples*: the straight line between
 /// each two samples (linear interpolation), fitted over the whole of `[a, b]` as a continuous
 /// signal rather than at its samples. On a fine grid it is [`fit_line`]; on a coarse record it

@@ -15,7 +15,9 @@
 
 use crate::channels as ch;
 use crate::detect::{onset_before, onset_window_s};
-use crate::numeric::{finite, fit_interpolant, fit_line, integrate, interpolate, mean_over, sample_range, LineFit};
+use crate::numeric::{
+    finite, fit_interpolant, fit_line, integrate, interpolate, mean_over, prefix_line_sums, sample_range, LineFit,
+};
 use crate::oscillation::{dominant_mode, Background};
 use crate::predict::{eq7_fraction, linearised_dp};
 use crate::scorecard::{UnscoredWindow, WindowScore};
@@ -491,16 +493,7 @@ fn local_rocof(t: &[f64], f: &[f64], range: std::ops::Range<usize>, a: f64, b: f
     if n == 0 {
         return Vec::new();
     }
-    let (tr, fr) = (t[lo], f[lo]);
-    // Built by push: a zeroed buffer would be written twice (calloc's memset, then the sums).
-    let mut sums = Vec::with_capacity(n + 1);
-    let mut s = [0.0; 4];
-    sums.push(s);
-    for (&ti, &fi) in t[lo..hi].iter().zip(&f[lo..hi]) {
-        let (x, y) = (ti - tr, fi - fr);
-        s = [s[0] + x, s[1] + y, s[2] + x * x, s[3] + x * y];
-        sums.push(s);
-    }
+    let sums = prefix_line_sums(&t[lo..hi], &f[lo..hi]);
     let ts = &t[lo..hi];
     // A sample on the window's edge is in it, to a thousandth of a step: on a wall clock
     // (t ≈ 1.8·10⁹ s) the times are rounded to 2.4·10⁻⁷ s, and an absolute 10⁻¹² s let the
