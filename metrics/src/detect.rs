@@ -15,7 +15,7 @@
 //! Every segment of the fit whose slope reaches the threshold is a [`Window`] of kind `Ramp`, so
 //! a down-then-up event gives two windows sharing their middle breakpoint, like the profile.
 
-use crate::numeric::{median_in_place, noise_sigma, prefix_line_sums, solve_dense};
+use crate::numeric::{median_in_place, noise_sigma, partition_from, prefix_line_sums, solve_dense};
 use crate::scorecard::DetectedEvent;
 use crate::trace::Trace;
 use crate::window::{Window, WindowKind};
@@ -120,10 +120,11 @@ impl<'a> SlidingRocof<'a> {
         }
     }
 
-    /// [`sliding_rocof`] at sample `i`, its window's samples found by bisection.
-    fn at(&self, i: usize) -> Option<f64> {
+    /// [`sliding_rocof`] at sample `i`, its window's samples walked to from `near` (the last
+    /// sample's, kept there for the next).
+    fn at(&self, i: usize, near: &mut (usize, usize)) -> Option<f64> {
         let (from, to) = self.edges(i)?;
-        self.slope(self.t.partition_point(|&x| x < from), self.t.partition_point(|&x| x <= to))
+        self.slope(partition_from(self.t, &mut near.0, |x| x < from), partition_from(self.t, &mut near.1, |x| x <= to))
     }
 }
 
@@ -164,8 +165,9 @@ pub fn onset_before(trace: &Trace, start_s: f64, rocof_hz_per_s: f64) -> f64 {
     let r = SlidingRocof::new(&t[..hi], &f[..hi], w);
     let i0 = t.partition_point(|&x| x <= start_s).saturating_sub(1).min(hi - 1);
     let mut onset = t[i0];
+    let mut near = (i0, i0);
     for i in (0..=i0).rev() {
-        match r.at(i) {
+        match r.at(i, &mut near) {
             Some(v) if v.abs() >= threshold => onset = t[i],
             Some(_) => return t[i],
             None => break,

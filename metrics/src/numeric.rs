@@ -117,6 +117,21 @@ pub fn sample_range(t: &[f64], a: f64, b: f64, inclusive: bool) -> std::ops::Ran
     lo..hi.max(lo)
 }
 
+/// `ts.partition_point(below)` (`ts` increasing, `below` true on a prefix of it), walked to from
+/// `*near` (the last answer, kept there for the next): the same index whichever way, and however
+/// far, the edge moved since.
+pub fn partition_from(ts: &[f64], near: &mut usize, below: impl Fn(f64) -> bool) -> usize {
+    let mut i = (*near).min(ts.len());
+    while i < ts.len() && below(ts[i]) {
+        i += 1;
+    }
+    while i > 0 && !below(ts[i - 1]) {
+        i -= 1;
+    }
+    *near = i;
+    i
+}
+
 /// A least-squares straight line `y = intercept + slope·(t − t_mean)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LineFit {
@@ -332,6 +347,22 @@ pub fn solve_dense(a: &mut [f64], b: &mut [f64], n: usize) -> Option<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The walk finds `partition_point`'s index from any start, edges moving either way.
+    #[test]
+    fn partition_from_is_partition_point_from_anywhere() {
+        let ts: Vec<f64> = (0..50).map(|i| f64::from(i) * 0.1).collect();
+        let mut near = 0;
+        for edge in [-1.0, 0.0, 0.25, 0.3, 2.0, 1.95, 4.9, 9.0, 0.05, 4.85] {
+            let want = ts.partition_point(|&x| x < edge);
+            assert_eq!(partition_from(&ts, &mut near, |x| x < edge), want, "edge {edge}");
+            assert_eq!(near, want);
+            for start in [0, 7, 50, 99] {
+                let mut from = start;
+                assert_eq!(partition_from(&ts, &mut from, |x| x <= edge), ts.partition_point(|&x| x <= edge));
+            }
+        }
+    }
 
     /// The count of exact zeros gives the selection's median, to the bit: with one zero too few
     /// for the median, just enough, and on noise with no zero at all.

@@ -16,7 +16,8 @@
 use crate::channels as ch;
 use crate::detect::{onset_before, onset_window_s};
 use crate::numeric::{
-    finite, fit_interpolant, fit_line, integrate, interpolate, mean_over, prefix_line_sums, sample_range, LineFit,
+    finite, fit_interpolant, fit_line, integrate, interpolate, mean_over, partition_from, prefix_line_sums,
+    sample_range, LineFit,
 };
 use crate::oscillation::{dominant_mode, Background};
 use crate::predict::{eq7_fraction, linearised_dp};
@@ -530,21 +531,6 @@ fn local_rocof(t: &[f64], f: &[f64], range: std::ops::Range<usize>, a: f64, b: f
     out
 }
 
-/// `ts.partition_point(below)` (`ts` increasing, `below` true on a prefix of it), walked to from
-/// `*near` (the last answer, kept there for the next): the same index whichever way, and however
-/// far, the edge moved since.
-fn partition_from(ts: &[f64], near: &mut usize, below: impl Fn(f64) -> bool) -> usize {
-    let mut i = (*near).min(ts.len());
-    while i < ts.len() && below(ts[i]) {
-        i += 1;
-    }
-    while i > 0 && !below(ts[i - 1]) {
-        i -= 1;
-    }
-    *near = i;
-    i
-}
-
 /// Time after the window start at which `excess(i) = sign·ΔP − target` first reaches 0 and
 /// stays there for `hold_s` (or to the window's end).
 ///
@@ -1031,22 +1017,6 @@ fn speed_metrics(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &Win
 mod tests {
     use super::*;
     use crate::verdict::Thresholds;
-
-    /// The walk finds `partition_point`'s index from any start, edges moving either way.
-    #[test]
-    fn partition_from_is_partition_point_from_anywhere() {
-        let ts: Vec<f64> = (0..50).map(|i| f64::from(i) * 0.1).collect();
-        let mut near = 0;
-        for edge in [-1.0, 0.0, 0.25, 0.3, 2.0, 1.95, 4.9, 9.0, 0.05, 4.85] {
-            let want = ts.partition_point(|&x| x < edge);
-            assert_eq!(partition_from(&ts, &mut near, |x| x < edge), want, "edge {edge}");
-            assert_eq!(near, want);
-            for start in [0, 7, 50, 99] {
-                let mut from = start;
-                assert_eq!(partition_from(&ts, &mut from, |x| x <= edge), ts.partition_point(|&x| x <= edge));
-            }
-        }
-    }
 
     #[test]
     fn held_back_integral_gives_each_interval_its_end_sample() {
