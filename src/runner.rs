@@ -816,21 +816,7 @@ fn run_cases(suite_path: &Path, keep: Keep, mut report: Option<&mut CaseReport<'
             .zip(ready)
             .map(|(&ic, (i, ready))| (i, ready.unwrap_or_else(|| run_case(ic, &suite, suite_path, keep, &comparisons))))
             .collect();
-        let mut batch = Vec::with_capacity(done.len());
-        for (i, d) in done {
-            let Finished { run: case, rows, .. } = d?;
-            batch.push(case);
-            comparisons.finished(i, rows);
-        }
-        let Some(report) = report.as_mut() else {
-            run.cases.append(&mut batch);
-            continue;
-        };
-        report(&run, &batch)?;
-        run.cases.extend(batch.into_iter().map(|mut case| {
-            case.trace = thin_trace(case.trace, usize::MAX);
-            case
-        }));
+        hand_on(&mut run, done, &mut comparisons, report.as_deref_mut())?;
     }
     if let Some(e) = load_error {
         return Err(e);
@@ -839,6 +825,42 @@ fn run_cases(suite_path: &Path, keep: Keep, mut report: Option<&mut CaseReport<'
     run.scorecard.cases = run.cases.iter().map(|c| c.score.clone()).collect();
     run.scorecard.comparisons = comparisons.into_comparisons();
     Ok(run)
+}
+
+/// Adds a finished batch to the run, in suite order, after handing it to `report`: the cases up
+/// to the first that failed, whose error then ends the run. So the first error in suite order
+/// wins, a report's or a case's, on any number of threads.
+fn hand_on(
+    run: &mut SuiteRun,
+    done: Vec<(usize, Result<Finished>)>,
+    comparisons: &mut Comparisons,
+    report: Option<&mut CaseReport<'_>>,
+) -> Result<()> {
+    let mut batch = Vec::with_capacity(done.len());
+    let mut failed = None;
+    for (i, d) in done {
+        match d {
+            Ok(Finished { run: case, rows, .. }) => {
+                batch.push(case);
+                comparisons.finished(i, rows);
+            }
+            Err(e) => {
+                failed = Some(e);
+                break;
+            }
+        }
+    }
+    match report {
+        Some(report) if !batch.is_empty() => {
+            report(run, &batch)?;
+            run.cases.extend(batch.into_iter().map(|mut case| {
+                case.trace = thin_trace(case.trace, usize::MAX);
+                case
+            }));
+        }
+        _ => run.cases.append(&mut batch),
+    }
+    failed.map_or(Ok(()), Err)
 }
 
 /// The run so far: everything but the cases is known once the files are loaded.

@@ -831,6 +831,50 @@ fn the_first_error_in_suite_order_is_reported_though_later_cases_run_alongside()
     assert!(err.contains("small.toml") && err.contains("must be larger than the unit"), "{err}");
 }
 
+/// Regression (review of the parallel reports): a batch's cases were all unwrapped before any was
+/// reported, so a later case's error in the same batch hid an earlier case's report error, and
+/// which one came out depended on the pool's size. The first error in suite order wins again.
+#[test]
+fn a_report_error_before_a_failing_case_of_the_same_batch_comes_first() {
+    let tmp = tempfile::tempdir().unwrap();
+    let b = root().join("test-profiles");
+    let small = std::fs::read_to_string(b.join("profiles/island-load-plus20.toml"))
+        .unwrap()
+        .replace("rated_power_mw = 4400.0", "rated_power_mw = 300.0");
+    std::fs::write(tmp.path().join("small.toml"), small).unwrap();
+    let suite = tmp.path().join("s.toml");
+    let text = format!(
+        "id = \"err\"\ntitle = \"t\"\n[[case]]\nunit = \"{u}\"\nprofiles = [\"{p}\", \"small.toml\"]\n",
+        u = b.join("units/frades2-fixed-speed.toml").display(),
+        p = b.join("profiles/rocof-2hz-1s.toml").display()
+    );
+    std::fs::write(&suite, text).unwrap();
+    for threads in [1, 2, 8] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let mut handed = Vec::new();
+        let err = pool
+            .install(|| {
+                inertia_score::runner::run_suite_reporting(
+                    &suite,
+                    inertia_score::runner::Keep::Reports,
+                    &mut |_, cases| {
+                        handed.extend(cases.iter().map(|c| c.score.id.clone()));
+                        Err(inertia_score::error::Error::Usage("the report folder refuses".to_owned()))
+                    },
+                )
+            })
+            .err()
+            .expect("the suite fails")
+            .to_string();
+        assert!(err.contains("the report folder refuses"), "{threads} threads: {err}");
+        assert_eq!(
+            handed,
+            ["frades2-fixed-speed/rocof-2hz-1s"],
+            "{threads} threads: only the case before the failing one"
+        );
+    }
+}
+
 /// Regression: a record on the Unix clock (seconds since 1970, as a historian writes them) drew
 /// every time tick of its case chart as `1.7679e9` and its header as `1.7679e9–1.7679e9 s`. The
 /// time axis now counts from a round hundred of seconds before the view, which its description
