@@ -113,6 +113,13 @@ impl ReportWriter {
         }
         self.provenance(run);
         let this = &*self;
+        // Two ids that differ only in case are one folder on a case-insensitive file system
+        // (macOS, Windows): such a batch is written one case after another, never the same
+        // files from two threads at once.
+        let folded: std::collections::HashSet<String> = cases.iter().map(|c| c.score.id.to_ascii_lowercase()).collect();
+        if folded.len() < cases.len() {
+            return cases.iter().try_for_each(|case| this.case_files(run, case));
+        }
         let done: Vec<Result<()>> = cases.par_iter().map(|case| this.case_files(run, case)).collect();
         done.into_iter().collect()
     }
