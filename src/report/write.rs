@@ -277,9 +277,8 @@ fn manifest_foreign_at(dir: &Path, m: &Manifest, depth: Depth) -> Result<Option<
     let entries = walk(dir)?;
     // The contents of every listed file, hashed at once; then the entries are judged in order.
     let listed_file = |rel: &str| depth == Depth::Contents && m.files.iter().any(|f| f.path == rel);
-    let mut hashes = hashed(dir, &entries, listed_file).into_iter();
-    for (rel, kind) in entries {
-        let hash = hashes.next().flatten();
+    let hashes = hashed(dir, &entries, listed_file);
+    for ((rel, kind), hash) in entries.into_iter().zip(hashes) {
         if rel == MANIFEST_FILE {
             continue;
         }

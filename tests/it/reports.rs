@@ -809,17 +809,23 @@ fn the_report_written_case_by_case_is_the_report_of_the_finished_run() {
     }
 }
 
+/// `dir/small.toml`: the bundled island load step on a grid smaller than the fixed-speed unit,
+/// a case that cannot be built.
+fn write_small_island(dir: &Path) {
+    let small = std::fs::read_to_string(root().join("test-profiles/profiles/island-load-plus20.toml"))
+        .unwrap()
+        .replace("rated_power_mw = 4400.0", "rated_power_mw = 300.0");
+    assert!(small.contains("rated_power_mw = 300.0"), "the bundled island names its rating");
+    std::fs::write(dir.join("small.toml"), small).unwrap();
+}
+
 #[test]
 fn the_first_error_in_suite_order_is_reported_though_later_cases_run_alongside() {
     // The first case cannot be built (a grid smaller than the unit), the second names a profile
     // that does not exist: run one after another, the first case's error came first.
     let tmp = tempfile::tempdir().unwrap();
     let b = root().join("test-profiles");
-    let small = std::fs::read_to_string(b.join("profiles/island-load-plus20.toml"))
-        .unwrap()
-        .replace("rated_power_mw = 4400.0", "rated_power_mw = 300.0");
-    assert!(small.contains("rated_power_mw = 300.0"), "the bundled island names its rating");
-    std::fs::write(tmp.path().join("small.toml"), small).unwrap();
+    write_small_island(tmp.path());
     let suite = tmp.path().join("s.toml");
     let text = format!(
         "id = \"err\"\ntitle = \"t\"\n[[case]]\nunit = \"{u}\"\nprofiles = [\"small.toml\"]\n\
@@ -838,10 +844,7 @@ fn the_first_error_in_suite_order_is_reported_though_later_cases_run_alongside()
 fn a_report_error_before_a_failing_case_of_the_same_batch_comes_first() {
     let tmp = tempfile::tempdir().unwrap();
     let b = root().join("test-profiles");
-    let small = std::fs::read_to_string(b.join("profiles/island-load-plus20.toml"))
-        .unwrap()
-        .replace("rated_power_mw = 4400.0", "rated_power_mw = 300.0");
-    std::fs::write(tmp.path().join("small.toml"), small).unwrap();
+    write_small_island(tmp.path());
     let suite = tmp.path().join("s.toml");
     let text = format!(
         "id = \"err\"\ntitle = \"t\"\n[[case]]\nunit = \"{u}\"\nprofiles = [\"{p}\", \"small.toml\"]\n",
