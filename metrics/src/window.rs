@@ -942,6 +942,24 @@ fn round_ns(dt: f64) -> f64 {
     (dt * 1e9).round() / 1e9
 }
 
+/// The last index from `start` on whose value lies more than `band` from `n0` (a NaN lies
+/// nowhere): from the end, eight samples at a time tested without a branch each (the test
+/// vectorises), then sample by sample in the block that holds one. A window's speed comes back
+/// within its band long before the trace ends, so most of the trace is such blocks.
+fn last_outside(y: &[f64], start: usize, n0: f64, band: f64) -> Option<usize> {
+    let out = |v: &f64| (v - n0).abs() > band;
+    let tail = &y[start.min(y.len())..];
+    let blocks = tail.rchunks_exact(8);
+    let head = blocks.remainder().len();
+    for (k, block) in blocks.enumerate() {
+        if block.iter().fold(false, |any, v| any | out(v)) {
+            let at = tail.len() - 8 * (k + 1);
+            return block.iter().rposition(out).map(|i| start + at + i);
+        }
+    }
+    tail[..head].iter().rposition(out).map(|i| start + i)
+}
+
 /// Speed extremes from window start until the speed is back near its pre-event value after the
 /// window, and the energy-based use of the speed margin in the direction the response drives it.
 /// A unit with a speed band whose trace has no speed gets `null` margins with the reason: its
@@ -965,7 +983,7 @@ fn speed_metrics(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &Win
     // rotor that swings through its set-point (model-spec V3b: K_d = 4, 1 Hz/s reaches
     // 366.66 rpm after passing 365 rpm on its way up).
     let end = sample_range(t, w.end_s, f64::INFINITY, true).start.min(t.len() - 1);
-    let last_out = (start..t.len()).rev().find(|&i| (speed[i] - n0).abs() > band);
+    let last_out = last_outside(speed, start, n0, band);
     let stop = match last_out {
         Some(i) if i + 1 < t.len() => {
             s.speed_settling_s = finite(t[i + 1] - w.start_s);
@@ -1026,6 +1044,39 @@ mod tests {
         assert_eq!(integrate_held_back(&t, &y, 1.0, 3.0), 24.0);
         assert_eq!(integrate_held_back(&t, &y, 0.5, 1.5), 0.5 * 10.0 + 0.5 * 12.0);
         assert_eq!(integrate(&t, &y, 0.0, 3.0), 5.0 + 11.0 + 12.0);
+    }
+
+    /// The blocked search for the speed's last excursion finds the sample a plain search from the
+    /// end finds, on every length and start (blocks of eight and their remainder), with samples
+    /// outside the band anywhere, NaNs, and none outside at all.
+    #[test]
+    fn the_last_sample_outside_the_band_is_the_plain_search_s() {
+        let mut state = 11_u64;
+        let mut next = || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (n0, band) = (375.0, 0.5);
+        for len in [0_usize, 1, 7, 8, 9, 16, 17, 100] {
+            for share_out in [0.0, 0.02, 0.3, 1.0] {
+                let y: Vec<f64> = (0..len)
+                    .map(|_| {
+                        let u = next();
+                        if u < 0.05 {
+                            f64::NAN
+                        } else if u < 0.05 + share_out {
+                            n0 + if next() < 0.5 { -0.6 } else { 0.6 }
+                        } else {
+                            n0 + band * (2.0 * next() - 1.0)
+                        }
+                    })
+                    .collect();
+                for start in 0..=len {
+                    let plain = (start..len).rev().find(|&i| (y[i] - n0).abs() > band);
+                    assert_eq!(last_outside(&y, start, n0, band), plain, "{len} samples from {start}, {share_out}");
+                }
+            }
+        }
     }
 
     /// The local RoCoF takes the same samples on a wall clock as on a clock from zero: times
