@@ -90,19 +90,19 @@ pub fn integrate(t: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
     }
     let ya = interpolate(t, y, a);
     let yb = interpolate(t, y, b);
-    let mut sum = 0.0;
-    let mut prev_t = a;
-    let mut prev_y = ya;
+    // The samples strictly inside: from the first after `a` to the last before `b`. Between
+    // them, the intervals of consecutive samples, summed in order (no index checked a sample).
     let start = t.partition_point(|&ti| ti <= a);
-    for i in start..t.len() {
-        if t[i] >= b {
-            break;
-        }
-        sum += 0.5 * (prev_y + y[i]) * (t[i] - prev_t);
-        prev_t = t[i];
-        prev_y = y[i];
+    let end = start + t[start..].partition_point(|&ti| ti < b);
+    let Some(last) = end.checked_sub(1).filter(|&l| l >= start) else {
+        return 0.0 + 0.5 * (ya + yb) * (b - a);
+    };
+    // (`0.0 +`: a sum started at zero, whose first term −0 gives +0.)
+    let mut sum = 0.0 + 0.5 * (ya + y[start]) * (t[start] - a);
+    for (tw, yw) in t[start..end].windows(2).zip(y[start..end].windows(2)) {
+        sum += 0.5 * (yw[0] + yw[1]) * (tw[1] - tw[0]);
     }
-    sum + 0.5 * (prev_y + yb) * (b - prev_t)
+    sum + 0.5 * (y[last] + yb) * (b - t[last])
 }
 
 /// Mean of `y` over `[a, b]`: the integral divided by the interval length.
@@ -447,6 +447,53 @@ mod tests {
         // [0.5, 2.5]: 0.5·(1+2)/2 + 2 + 0.5·(2+1)/2 = 3.5
         assert!((integrate(&t, &y, 0.5, 2.5) - 3.5).abs() < 1e-12);
         assert!((mean_over(&t, &y, 1.0, 2.0) - 2.0).abs() < 1e-12);
+    }
+
+    /// The trapezoid over the slices' windows gives the bits of the sample-by-sample loop it
+    /// replaced: on uneven grids, ends on samples, between them and outside the record, empty and
+    /// one-sample spans, and signals whose terms are all −0.
+    #[test]
+    fn the_trapezoid_is_the_sample_loop_s_to_the_bit() {
+        fn reference(t: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
+            if b <= a || t.len() < 2 {
+                return 0.0;
+            }
+            let (ya, yb) = (interpolate(t, y, a), interpolate(t, y, b));
+            let (mut sum, mut prev_t, mut prev_y) = (0.0, a, ya);
+            for i in t.partition_point(|&ti| ti <= a)..t.len() {
+                if t[i] >= b {
+                    break;
+                }
+                sum += 0.5 * (prev_y + y[i]) * (t[i] - prev_t);
+                (prev_t, prev_y) = (t[i], y[i]);
+            }
+            sum + 0.5 * (prev_y + yb) * (b - prev_t)
+        }
+        let mut state = 5_u64;
+        let mut next = || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for n in [0_usize, 1, 2, 3, 10, 57] {
+            let mut t = Vec::with_capacity(n);
+            let mut x = -1.0;
+            for _ in 0..n {
+                x += 0.01 + next();
+                t.push(x);
+            }
+            let y: Vec<f64> = t.iter().map(|_| 100.0 * (next() - 0.5)).collect();
+            let zeros = vec![-0.0; n];
+            let mut ends: Vec<f64> = t.clone();
+            ends.extend((0..40).map(|_| 3.0 + 0.25 * n as f64 * (next() - 0.3)));
+            for &a in &ends {
+                for &b in &ends {
+                    for y in [&y, &zeros] {
+                        let (got, want) = (integrate(&t, y, a, b), reference(&t, y, a, b));
+                        assert_eq!(got.to_bits(), want.to_bits(), "{n} samples over [{a}, {b}]: {got} vs {want}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]
