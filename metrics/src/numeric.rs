@@ -276,6 +276,9 @@ pub fn median_in_place(v: &mut [f64]) -> Option<f64> {
     Some(*m)
 }
 
+/// Second differences [`noise_sigma`] counts between its checks of the count.
+const ZERO_COUNT_BLOCK: usize = 64;
+
 /// Standard deviation of the white noise on `y`, from the median absolute second difference
 /// (1.4826·MAD/√6): a smooth signal hardly moves a second difference, an event's kinks are too
 /// few to move a median, so the estimate is the recorder's noise alone (0 for a simulation).
@@ -289,20 +292,20 @@ pub fn noise_sigma(y: &[f64]) -> f64 {
     let k = n / 2;
     // A simulation's signal is mostly exactly flat: where more than `k` second differences are
     // exactly 0, so is the median (the k-th smallest magnitude), which a count finds without
-    // the selection. It gives up as soon as too few are left to be zeros (a recorder's noise).
-    // (Three shifted slices, not `windows(3)`: a tighter loop, the same numbers.)
+    // the selection. The count alone decides, so it runs a block of samples at a time without
+    // a branch each (it vectorises), and gives up after the block where too few are left to be
+    // zeros (a recorder's noise). (Three shifted slices, not `windows(3)`: the same numbers.)
     let (mut zeros, mut others) = (0, 0);
-    for ((&y0, &y1), &y2) in y.iter().zip(&y[1..]).zip(&y[2..]) {
-        if second_difference(&[y0, y1, y2]) == 0.0 {
-            zeros += 1;
-            if zeros > k {
-                return of_median(0.0);
-            }
-        } else {
-            others += 1;
-            if others > n - k - 1 {
-                break;
-            }
+    let shifted = |from: usize| y[from..from + n].chunks(ZERO_COUNT_BLOCK);
+    for ((a, b), c) in shifted(0).zip(shifted(1)).zip(shifted(2)) {
+        let z = a.iter().zip(b).zip(c).filter(|((&y0, &y1), &y2)| second_difference(&[y0, y1, y2]) == 0.0).count();
+        zeros += z;
+        others += a.len() - z;
+        if zeros > k {
+            return of_median(0.0);
+        }
+        if others > n - k - 1 {
+            break;
         }
     }
     // The magnitudes as their bit patterns: for non-negative floats (NaN excepted) the integer
@@ -373,12 +376,19 @@ mod tests {
             1.4826 * median_in_place(&mut d2).unwrap() / 6f64.sqrt()
         };
         let noise = |i: usize| ((i * 7919) % 13) as f64 * 1e-3;
-        for n in [3, 4, 11, 12, 101] {
+        for n in [3, 4, 11, 12, 101, 130, 131, 1000] {
             let d = n - 2;
             for flat in [d / 2, d / 2 + 1, 0, d] {
-                // `flat` samples' worth of exact zeros, then noise.
+                // `flat` samples' worth of exact zeros, then noise; the same after the noise.
                 let y: Vec<f64> = (0..n).map(|i| if i < flat + 2 { 50.0 } else { 50.0 + noise(i) }).collect();
                 assert_eq!(noise_sigma(&y).to_bits(), selected(&y).to_bits(), "{n} samples, {flat} flat");
+                let y: Vec<f64> = (0..n).map(|i| if i + flat + 2 >= n { 50.0 } else { 50.0 + noise(i) }).collect();
+                assert_eq!(noise_sigma(&y).to_bits(), selected(&y).to_bits(), "{n} samples, {flat} flat last");
+            }
+            // Flat stretches between noisy ones, around half of the differences zero.
+            for period in [2, 3, 5, 64, 65] {
+                let y: Vec<f64> = (0..n).map(|i| if (i / period) % 2 == 0 { 50.0 } else { 50.0 + noise(i) }).collect();
+                assert_eq!(noise_sigma(&y).to_bits(), selected(&y).to_bits(), "{n} samples, period {period}");
             }
         }
     }
