@@ -33,6 +33,7 @@ use crate::numeric::{index_at_or_before, interpolate_from};
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 use std::f64::consts::PI;
 use std::fmt;
+use wide::f64x2;
 
 /// A mode needs at least this many of its cycles inside the fitted span.
 pub const MIN_CYCLES: f64 = 1.0;
@@ -169,8 +170,8 @@ struct Series {
     x_perp: Vec<f64>,
     x_out: f64,
     /// The basis and `x⊥` (last) of rows `2i` and `2i + 1` side by side, for every full pair: the
-    /// two lanes of the grid's pass ([`grid_sums`]).
-    pairs: Vec<[[f64; 2]; MAX_POWERS + 1]>,
+    /// two lanes of the grid's pass ([`grid_sums`]), each one aligned two-lane load.
+    pairs: Vec<[f64x2; MAX_POWERS + 1]>,
 }
 
 impl Series {
@@ -217,11 +218,11 @@ impl Series {
             .chunks_exact(2)
             .zip(x_perp.chunks_exact(2))
             .map(|(rows, xp)| {
-                let mut pair = [[0.0; 2]; MAX_POWERS + 1];
+                let mut pair = [f64x2::ZERO; MAX_POWERS + 1];
                 for (k, lanes) in pair.iter_mut().take(MAX_POWERS).enumerate() {
-                    *lanes = [rows[0][k], rows[1][k]];
+                    *lanes = f64x2::new([rows[0][k], rows[1][k]]);
                 }
-                pair[MAX_POWERS] = [xp[0], xp[1]];
+                pair[MAX_POWERS] = f64x2::new([xp[0], xp[1]]);
                 pair
             })
             .collect();
@@ -640,18 +641,74 @@ fn two_passes(s: &Series, p: [f64; 2], cols: &mut Columns) -> Sums {
     Sums::of(s, &cols.c, &cols.d)
 }
 
-/// `acc += a·b` in both lanes.
+/// The sums of [`OnePass`] in two lanes, the even rows' in one and the odd rows' in the other
+/// (added at the end), as [`f64x2`] vectors: one packed multiplication or addition serves both
+/// lanes, and SSE2's `mulpd`/`addpd`/`subpd` are the scalar IEEE operations lane by lane, so each
+/// lane's numbers are those of the same steps on plain `f64`. Left to itself on `[f64; 2]` lanes,
+/// LLVM pairs a row's cosine with its sine instead and spends as many shuffles as arithmetic (58
+/// instructions a pair of rows on a ramp's basis, 47 as vectors).
+#[derive(Default)]
+struct Lanes {
+    qc: [f64x2; MAX_POWERS],
+    qd: [f64x2; MAX_POWERS],
+    cc: f64x2,
+    cd: f64x2,
+    dd: f64x2,
+    cx: f64x2,
+    dx: f64x2,
+}
+
+impl Lanes {
+    /// Adds a pair of rows' products with the first `P` columns of the basis.
+    #[inline]
+    fn add_basis<const P: usize>(&mut self, pair: &[f64x2; MAX_POWERS + 1], re: f64x2, im: f64x2) {
+        // The first column of the basis is a constant: the columns' sums, times it at the end.
+        self.qc[0] += re;
+        self.qd[0] += im;
+        for (k, &v) in pair.iter().enumerate().take(P).skip(1) {
+            self.qc[k] += v * re;
+            self.qd[k] += v * im;
+        }
+    }
+
+    /// Adds a pair of rows' products of the columns with each other and with `x⊥`.
+    #[inline]
+    fn add_products(&mut self, pair: &[f64x2; MAX_POWERS + 1], re: f64x2, im: f64x2) {
+        self.cc += re * re;
+        self.cd += re * im;
+        self.dd += im * im;
+        self.cx += pair[MAX_POWERS] * re;
+        self.dx += pair[MAX_POWERS] * im;
+    }
+}
+
+/// Walks the candidate's columns over the pairs of rows, both lanes carried by the complex
+/// multiplication by `(wr, wi)` from `(re, im)` at the first pair, and hands each pair and the
+/// columns' values there to `add`; returns the columns' values after the last pair. Every walk
+/// from the same start computes the same numbers, so two walks that sum different things see the
+/// same columns.
 #[inline]
-fn mul_add(acc: &mut [f64; 2], a: [f64; 2], b: [f64; 2]) {
-    acc[0] += a[0] * b[0];
-    acc[1] += a[1] * b[1];
+fn walk(
+    s: &Series,
+    (mut re, mut im): (f64x2, f64x2),
+    (wr, wi): (f64x2, f64x2),
+    mut add: impl FnMut(&[f64x2; MAX_POWERS + 1], f64x2, f64x2),
+) -> (f64x2, f64x2) {
+    for pair in &s.pairs {
+        add(pair, re, im);
+        (re, im) = (re * wr - im * wi, re * wi + im * wr);
+    }
+    (re, im)
 }
 
 /// The one pass ([`OnePass`]) over the grid candidate `e^{−σt}·cos ωt`, `e^{−σt}·sin ωt` on the
-/// first `P` columns of the basis, two rows at a time: the even rows in one lane, the odd in the
-/// other, each lane's columns carried from pair to pair by one complex multiplication by
-/// `e^{(−σ + iω)·2dt}` and never restarted (within 4e-14 of the envelope over 400 rows: enough to
-/// rank the candidates), the lanes added at the end.
+/// first `P` columns of the basis, two rows at a time ([`Lanes`]), each lane's columns carried
+/// from pair to pair by one complex multiplication by `e^{(−σ + iω)·2dt}` and never restarted
+/// (within 4e-14 of the envelope over 400 rows: enough to rank the candidates). On a ramp's basis
+/// (three columns) one walk over the rows sums everything; on a load step's (four), the thirteen
+/// sums and the two columns no longer fit in the 16 vector registers of x86_64, and one walk
+/// that holds them all spills and shuffles registers (74 instructions a pair of rows): the
+/// basis's sums and the products are then two walks (34 and 27), each carrying the columns anew.
 fn grid_sums<const P: usize>(s: &Series, sigma: f64, omega: f64) -> OnePass {
     let step = |t: f64| {
         let (sin, cos) = (omega * t).sin_cos();
@@ -659,41 +716,36 @@ fn grid_sums<const P: usize>(s: &Series, sigma: f64, omega: f64) -> OnePass {
         [e * cos, e * sin]
     };
     let (first, [wr, wi]) = (step(s.dt), step(2.0 * s.dt));
-    let (mut re, mut im) = ([1.0, first[0]], [0.0, first[1]]);
-    let zero = [0.0; 2];
-    let (mut qc, mut qd) = ([zero; MAX_POWERS], [zero; MAX_POWERS]);
-    let (mut cc, mut cd, mut dd, mut cx, mut dx) = (zero, zero, zero, zero, zero);
-    for pair in &s.pairs {
-        // The first column of the basis is a constant: the columns' sums, times it at the end.
-        mul_add(&mut qc[0], [1.0; 2], re);
-        mul_add(&mut qd[0], [1.0; 2], im);
-        for k in 1..P {
-            mul_add(&mut qc[k], pair[k], re);
-            mul_add(&mut qd[k], pair[k], im);
-        }
-        mul_add(&mut cc, re, re);
-        mul_add(&mut cd, re, im);
-        mul_add(&mut dd, im, im);
-        mul_add(&mut cx, pair[MAX_POWERS], re);
-        mul_add(&mut dx, pair[MAX_POWERS], im);
-        (re, im) =
-            ([re[0] * wr - im[0] * wi, re[1] * wr - im[1] * wi], [re[0] * wi + im[0] * wr, re[1] * wi + im[1] * wr]);
-    }
-    let total = |a: [f64; 2]| a[0] + a[1];
+    let start = (f64x2::new([1.0, first[0]]), f64x2::new([0.0, first[1]]));
+    let w = (f64x2::splat(wr), f64x2::splat(wi));
+    let mut lanes = Lanes::default();
+    let (re, im) = if P <= 3 {
+        walk(s, start, w, |pair, re, im| {
+            lanes.add_products(pair, re, im);
+            lanes.add_basis::<P>(pair, re, im);
+        })
+    } else {
+        walk(s, start, w, |pair, re, im| lanes.add_basis::<P>(pair, re, im));
+        walk(s, start, w, |pair, re, im| lanes.add_products(pair, re, im))
+    };
+    let total = |a: f64x2| {
+        let [even, odd] = a.to_array();
+        even + odd
+    };
     let mut one = OnePass {
-        qc: qc.map(total),
-        qd: qd.map(total),
-        cc: total(cc),
-        cd: total(cd),
-        dd: total(dd),
-        cx: total(cx),
-        dx: total(dx),
+        qc: lanes.qc.map(total),
+        qd: lanes.qd.map(total),
+        cc: total(lanes.cc),
+        cd: total(lanes.cd),
+        dd: total(lanes.dd),
+        cx: total(lanes.cx),
+        dx: total(lanes.dx),
     };
     one.qc[0] *= s.q[0][0];
     one.qd[0] *= s.q[0][0];
     let n = s.len();
     if n % 2 == 1 {
-        one.add(&s.q[n - 1], s.x_perp[n - 1], re[0], im[0]);
+        one.add(&s.q[n - 1], s.x_perp[n - 1], re.to_array()[0], im.to_array()[0]);
     }
     one
 }
@@ -1113,6 +1165,86 @@ mod tests {
             }
             assert!(compared >= 4, "n {n}: {compared}");
         }
+    }
+
+    /// The grid's pass on [`f64x2`] lanes (one walk or two) gives the very bits of the same steps
+    /// on plain `f64`, row by row from the basis and `x⊥` (not from the pairs): every sum of
+    /// [`OnePass`], on ramp and load-step bases, odd and even lengths, random series and modes.
+    /// The scores' bit-identity rests on it, on every target (SSE2, NEON or the arrays of
+    /// `wide`'s fallback).
+    #[test]
+    fn the_grid_pass_on_vectors_is_the_scalar_pass_bit_for_bit() {
+        /// The pass as scalar steps: lane `l` holds rows `2i + l`, both lanes added at the end.
+        fn scalar<const P: usize>(s: &Series, sigma: f64, omega: f64) -> OnePass {
+            let step = |t: f64| {
+                let (sin, cos) = (omega * t).sin_cos();
+                let e = (-sigma * t).exp();
+                [e * cos, e * sin]
+            };
+            let (first, [wr, wi]) = (step(s.dt), step(2.0 * s.dt));
+            let (mut re, mut im) = ([1.0, first[0]], [0.0, first[1]]);
+            let mut lanes = [OnePass::default(), OnePass::default()];
+            for i in 0..s.len() / 2 {
+                for (l, sums) in lanes.iter_mut().enumerate() {
+                    let (row, x_perp) = (&s.q[2 * i + l], s.x_perp[2 * i + l]);
+                    sums.qc[0] += re[l];
+                    sums.qd[0] += im[l];
+                    for (k, &v) in row.iter().enumerate().take(P).skip(1) {
+                        sums.qc[k] += v * re[l];
+                        sums.qd[k] += v * im[l];
+                    }
+                    sums.cc += re[l] * re[l];
+                    sums.cd += re[l] * im[l];
+                    sums.dd += im[l] * im[l];
+                    sums.cx += x_perp * re[l];
+                    sums.dx += x_perp * im[l];
+                    (re[l], im[l]) = (re[l] * wr - im[l] * wi, re[l] * wi + im[l] * wr);
+                }
+            }
+            let [even, odd] = lanes;
+            let mut one = OnePass {
+                qc: std::array::from_fn(|k| even.qc[k] + odd.qc[k]),
+                qd: std::array::from_fn(|k| even.qd[k] + odd.qd[k]),
+                cc: even.cc + odd.cc,
+                cd: even.cd + odd.cd,
+                dd: even.dd + odd.dd,
+                cx: even.cx + odd.cx,
+                dx: even.dx + odd.dx,
+            };
+            one.qc[0] *= s.q[0][0];
+            one.qd[0] *= s.q[0][0];
+            let n = s.len();
+            if n % 2 == 1 {
+                one.add(&s.q[n - 1], s.x_perp[n - 1], re[0], im[0]);
+            }
+            one
+        }
+        let bits = |one: &OnePass| {
+            let mut all: Vec<u64> = one.qc.iter().chain(&one.qd).map(|v| v.to_bits()).collect();
+            all.extend([one.cc, one.cd, one.dd, one.cx, one.dx].map(f64::to_bits));
+            all
+        };
+        let mut state = 0x2545_F491_4F6C_DD1D_u64;
+        let mut uniform = move || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut compared = 0;
+        for (n, max_degree) in [(100, 2), (101, 3), (57, 2), (400, 3), (18, 3), (399, 2)] {
+            let x: Vec<f64> = (0..n).map(|_| uniform() - 0.5).collect();
+            let s = Series::new(x, 0.01 + 0.02 * uniform(), max_degree);
+            for _ in 0..20 {
+                let (sigma, omega) = (10.0 * uniform() - 1.0, 60.0 * uniform());
+                let (fast, slow) = if max_degree == 2 {
+                    (grid_sums::<3>(&s, sigma, omega), scalar::<3>(&s, sigma, omega))
+                } else {
+                    (grid_sums::<4>(&s, sigma, omega), scalar::<4>(&s, sigma, omega))
+                };
+                assert_eq!(bits(&fast), bits(&slow), "n {n}, degree {max_degree}, ({sigma}, {omega})");
+                compared += 1;
+            }
+        }
+        assert_eq!(compared, 120);
     }
 
     /// The resampling's box means are `mean_over`'s, bit for bit, on uneven and repeated sample
