@@ -305,14 +305,37 @@ impl Sums {
             }
         }
         let mut m = Self { qc, qd, cc: 0.0, cd: 0.0, dd: 0.0, cx: 0.0, dx: 0.0 };
-        for ((c, d), &x) in outside::<P>(s, c, &qc).zip(outside::<P>(s, d, &qd)).zip(&s.x) {
-            m.cc += c * c;
-            m.cd += c * d;
-            m.dd += d * d;
-            m.cx += c * x;
-            m.dx += d * x;
+        // The parts outside the basis two rows at a time, from the rows' pair in `s.pairs` (one
+        // load a column and one packed multiplication for both rows; each row's numbers those of
+        // `outside`), while the products are still added row after row: 27 instructions a row on
+        // a ramp's basis, 30 one row at a time.
+        let on_pair = |q: &[f64; MAX_POWERS], pair: &[f64x2; MAX_POWERS + 1], v: &[f64]| {
+            let dot = (1..P).fold(pair[0] * f64x2::splat(q[0]), |sum, k| sum + pair[k] * f64x2::splat(q[k]));
+            (f64x2::new([v[0], v[1]]) - dot).to_array()
+        };
+        let pairs = s.pairs.iter().zip(c.chunks_exact(2).zip(d.chunks_exact(2))).zip(s.x.chunks_exact(2));
+        for ((pair, (c, d)), x) in pairs {
+            let ([c0, c1], [d0, d1]) = (on_pair(&qc, pair, c), on_pair(&qd, pair, d));
+            m.add(c0, d0, x[0]);
+            m.add(c1, d1, x[1]);
+        }
+        let n = s.len();
+        if n % 2 == 1 {
+            let (c, d) = (c[n - 1] - row_dot::<P>(&s.q[n - 1], &qc), d[n - 1] - row_dot::<P>(&s.q[n - 1], &qd));
+            m.add(c, d, s.x[n - 1]);
         }
         m
+    }
+
+    /// Adds a row's products of the columns' parts outside the basis, `c` and `d`, with each
+    /// other and with the signal `x`.
+    #[inline]
+    fn add(&mut self, c: f64, d: f64, x: f64) {
+        self.cc += c * c;
+        self.cd += c * d;
+        self.dd += d * d;
+        self.cx += c * x;
+        self.dx += d * x;
     }
 
     /// The coefficients of `c` and `d` in the fit on the background of `degree` (the 2 × 2 normal
@@ -1245,6 +1268,45 @@ mod tests {
             }
         }
         assert_eq!(compared, 120);
+    }
+
+    /// The sums of the two passes, the outside parts two rows at a time, are those of the same
+    /// passes row by row (`coordinates`, then `outside`), bit for bit: on ramp and load-step
+    /// bases, odd and even lengths, random series and columns.
+    #[test]
+    fn the_two_passes_by_pairs_of_rows_are_the_passes_row_by_row() {
+        fn by_rows<const P: usize>(s: &Series, c: &[f64], d: &[f64]) -> Vec<u64> {
+            let (qc, qd) = (coordinates::<P>(s, c), coordinates::<P>(s, d));
+            let (mut cc, mut cd, mut dd, mut cx, mut dx) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for ((c, d), &x) in outside::<P>(s, c, &qc).zip(outside::<P>(s, d, &qd)).zip(&s.x) {
+                cc += c * c;
+                cd += c * d;
+                dd += d * d;
+                cx += c * x;
+                dx += d * x;
+            }
+            let mut all: Vec<u64> = qc.iter().chain(&qd).map(|v| v.to_bits()).collect();
+            all.extend([cc, cd, dd, cx, dx].map(f64::to_bits));
+            all
+        }
+        let mut state = 0x8BAD_F00D_1234_5678_u64;
+        let mut uniform = move || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for (n, max_degree) in [(100, 2), (101, 3), (57, 2), (400, 3), (18, 3), (399, 2)] {
+            let x: Vec<f64> = (0..n).map(|_| uniform() - 0.5).collect();
+            let s = Series::new(x, 0.01, max_degree);
+            for _ in 0..10 {
+                let c: Vec<f64> = (0..n).map(|_| 2.0 * uniform() - 1.0).collect();
+                let d: Vec<f64> = (0..n).map(|_| 2.0 * uniform() - 1.0).collect();
+                let m = Sums::of(&s, &c, &d);
+                let mut fast: Vec<u64> = m.qc.iter().chain(&m.qd).map(|v| v.to_bits()).collect();
+                fast.extend([m.cc, m.cd, m.dd, m.cx, m.dx].map(f64::to_bits));
+                let slow = if max_degree == 2 { by_rows::<3>(&s, &c, &d) } else { by_rows::<4>(&s, &c, &d) };
+                assert_eq!(fast, slow, "n {n}, degree {max_degree}");
+            }
+        }
     }
 
     /// The resampling's box means are `mean_over`'s, bit for bit, on uneven and repeated sample
