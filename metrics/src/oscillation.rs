@@ -669,7 +669,7 @@ fn two_passes(s: &Series, p: [f64; 2], cols: &mut Columns) -> Sums {
 /// lanes, and SSE2's `mulpd`/`addpd`/`subpd` are the scalar IEEE operations lane by lane, so each
 /// lane's numbers are those of the same steps on plain `f64`. Left to itself on `[f64; 2]` lanes,
 /// LLVM pairs a row's cosine with its sine instead and spends as many shuffles as arithmetic (58
-/// instructions a pair of rows on a ramp's basis, 47 as vectors).
+/// instructions a pair of rows on a ramp's basis, 45 as vectors).
 #[derive(Default)]
 struct Lanes {
     qc: [f64x2; MAX_POWERS],
@@ -697,11 +697,11 @@ impl Lanes {
     /// Adds a pair of rows' products of the columns with each other and with `x⊥`.
     #[inline]
     fn add_products(&mut self, pair: &[f64x2; MAX_POWERS + 1], re: f64x2, im: f64x2) {
+        self.cx += pair[MAX_POWERS] * re;
+        self.dx += pair[MAX_POWERS] * im;
         self.cc += re * re;
         self.cd += re * im;
         self.dd += im * im;
-        self.cx += pair[MAX_POWERS] * re;
-        self.dx += pair[MAX_POWERS] * im;
     }
 }
 
@@ -743,6 +743,9 @@ fn grid_sums<const P: usize>(s: &Series, sigma: f64, omega: f64) -> OnePass {
     let w = (f64x2::splat(wr), f64x2::splat(wi));
     let mut lanes = Lanes::default();
     let (re, im) = if P <= 3 {
+        // Products first, and those with `x⊥` first among them: the order in which the register
+        // allocator keeps all fifteen vectors with a single spill (47 or 49 instructions a pair
+        // in the other orders tried).
         walk(s, start, w, |pair, re, im| {
             lanes.add_products(pair, re, im);
             lanes.add_basis::<P>(pair, re, im);
