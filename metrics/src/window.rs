@@ -1001,8 +1001,8 @@ fn speed_metrics(trace: &Trace, unit: &UnitDeclaration, base: &Baseline, w: &Win
         }
     };
     let slice = &speed[start..=stop.max(start)];
-    let lo = slice.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = slice.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    // Both extremes in one pass, each folded in the order of its own pass.
+    let (lo, hi) = slice.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
     s.speed_min_rpm = finite(lo);
     s.speed_max_rpm = finite(hi);
     let Some(bands) = unit.speed_bands else { return };
