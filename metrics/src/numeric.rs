@@ -242,14 +242,106 @@ pub fn fit_interpolant(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<LineFit> 
 /// Median of the sample steps, s (the sample period of a recorder, robust to gaps); 0 for fewer
 /// than two samples. The value [`median_in_place`] gives on the steps, selected among their
 /// [`total_order_key`]s: integers that compare as [`f64::total_cmp`] does, in one instruction.
+///
+/// A step grid's steps take few distinct values (each segment's `a + (b − a)·i/n`, rounded,
+/// differs from its neighbour by the segment's step give or take a few ulps of the time: 14 to 18
+/// values on grids of 10 s at 1 ms to 105 s at 0.5 ms with breakpoints), so the steps are first
+/// counted ([`counted_step_keys`]: one pass, no vector of keys; 15 instructions a step on the
+/// 10-s case, against 22 for the selection and 4.5 to collect its keys) and the median is the key
+/// at its rank in their sorted table. Steps of more than [`COUNTED_STEPS`] values (a recording's
+/// jitter) are selected as before, after a pass that stops at the first value too many. Either
+/// way it is the same key: the `k`-th smallest of the integers.
 pub fn median_step(t: &[f64]) -> f64 {
-    let mut keys: Vec<i64> = t.windows(2).map(|w| total_order_key(w[1] - w[0])).collect();
-    if keys.is_empty() {
+    let n = t.len().saturating_sub(1);
+    if n == 0 {
         return 0.0;
     }
-    let k = keys.len() / 2;
-    let (_, m, _) = keys.select_nth_unstable(k);
-    from_total_order_key(*m)
+    let k = n / 2;
+    let key = if let Some(counted) = counted_step_keys(t) {
+        key_at_rank(&counted, k)
+    } else {
+        let mut keys: Vec<i64> = t.windows(2).map(|w| total_order_key(w[1] - w[0])).collect();
+        *keys.select_nth_unstable(k).1
+    };
+    from_total_order_key(key)
+}
+
+/// Distinct steps [`median_step`] counts before it gives up for a selection (the step grids
+/// measured had 14 to 18).
+const COUNTED_STEPS: usize = 32;
+
+/// Slots of the counting table: twice [`COUNTED_STEPS`], so that it is at most half full and
+/// a key finds its slot or an empty one in a probe or two.
+const STEP_SLOTS: usize = 2 * COUNTED_STEPS;
+
+/// The steps' [`total_order_key`]s with the number of steps of each, in key order, when there
+/// are at most [`COUNTED_STEPS`] distinct ones; `None` (at the first step beyond them) otherwise.
+/// The steps are counted by their bits (one key per value as well, turned into
+/// [`total_order_key`]s once counted) in an open-addressing table: a step's slot is the
+/// Fibonacci hash of its bits ([`step_slot`]), and a slot taken by another step sends it on to
+/// the next one.
+///
+/// Nearly every step finds its own bits in its own slot, and that test alone counts it: a free
+/// slot holds bits that belong in another slot (0, whose slot is 0, and 1 in slot 0), so it never
+/// matches a step whose slot it is. Only a step that does not find itself there looks at the
+/// counts, which tell the free slots.
+fn counted_step_keys(t: &[f64]) -> Option<Vec<(i64, usize)>> {
+    let mut bits = [0_u64; STEP_SLOTS];
+    bits[0] = 1;
+    debug_assert!(bits.iter().enumerate().all(|(slot, &b)| step_slot(b) != slot));
+    // 0: the slot is free.
+    let mut counts = [0_usize; STEP_SLOTS];
+    let mut distinct = 0;
+    // Each sample read twice, as `now` and as `before`: fewer instructions than one read kept.
+    for (now, before) in t.iter().skip(1).zip(t) {
+        let step = (now - before).to_bits();
+        let mut slot = step_slot(step);
+        if bits[slot] == step {
+            counts[slot] += 1;
+            continue;
+        }
+        loop {
+            if counts[slot] == 0 {
+                if distinct == COUNTED_STEPS {
+                    return None;
+                }
+                distinct += 1;
+                bits[slot] = step;
+                counts[slot] = 1;
+                break;
+            }
+            if bits[slot] == step {
+                counts[slot] += 1;
+                break;
+            }
+            slot = (slot + 1) % STEP_SLOTS;
+        }
+    }
+    let mut counted: Vec<(i64, usize)> = (bits.into_iter().zip(counts))
+        .filter(|&(_, c)| c > 0)
+        .map(|(b, c)| (total_order_key(f64::from_bits(b)), c))
+        .collect();
+    counted.sort_unstable();
+    Some(counted)
+}
+
+/// The slot of a step's bits in the table of [`counted_step_keys`]: the top bits of the bits
+/// times 2⁶⁴/φ, which spreads steps a few ulps apart (a grid's steps) over the whole table.
+fn step_slot(bits: u64) -> usize {
+    const SLOT_BITS: u32 = STEP_SLOTS.trailing_zeros();
+    (bits.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> (64 - SLOT_BITS)) as usize
+}
+
+/// The key of rank `k` (0 for the smallest) among the counted keys, sorted by key.
+fn key_at_rank(counted: &[(i64, usize)], k: usize) -> i64 {
+    let mut below = 0;
+    for &(key, count) in counted {
+        below += count;
+        if below > k {
+            return key;
+        }
+    }
+    unreachable!("the rank {k} is below the number of steps, {below}")
 }
 
 /// The bits of `v` as an integer ordered as [`f64::total_cmp`] orders the values (the
@@ -425,6 +517,112 @@ mod tests {
         }
         assert_eq!(median_step(&grid).to_bits(), reference(&grid).to_bits());
         assert_eq!(median_step(&[1.0]), 0.0);
+    }
+
+    /// The counted median (few distinct steps) is the selected one to the bit, and so is the
+    /// selection it falls back to beyond `COUNTED_STEPS` distinct steps: on step grids with
+    /// uneven segments, on repeated, negative, random and hash-colliding steps, at every count
+    /// of distinct steps around the limit and with the one too many first, inside or last.
+    #[test]
+    fn the_counted_median_step_is_the_selected_one_to_the_bit() {
+        let reference = |t: &[f64]| {
+            let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+            median_in_place(&mut dt).unwrap_or(0.0)
+        };
+        let distinct = |t: &[f64]| {
+            let mut keys: Vec<i64> = t.windows(2).map(|w| total_order_key(w[1] - w[0])).collect();
+            keys.sort_unstable();
+            keys.dedup();
+            keys.len()
+        };
+        // Each input says whether it is counted or selected, so both paths are compared.
+        let check = |t: &[f64], what: &str| {
+            assert_eq!(median_step(t).to_bits(), reference(t).to_bits(), "{what}: {} samples", t.len());
+            assert_eq!(counted_step_keys(t).is_some(), distinct(t) <= COUNTED_STEPS, "{what}");
+        };
+        // A time column of the steps `steps` exactly: multiples of 2⁻¹⁰ summed well within the
+        // 53 bits of the significand.
+        let summed = |steps: &[i32]| -> Vec<f64> {
+            let mut t = vec![0.0];
+            for &s in steps {
+                t.push(t[t.len() - 1] + f64::from(s) / 1024.0);
+            }
+            t
+        };
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        // Step grids as `StepGrid::new` lays them: segments of unequal lengths and steps.
+        for (start, cuts, step) in [
+            (0.0, &[1.0, 2.0, 3.0, 10.0][..], 1e-3),
+            (-5.0, &[0.137, 3.3, 100.0][..], 1e-3),
+            (0.0, &[1.0, 2.0, 3.0, 10.3, 60.0][..], 5e-4),
+            (2.5, &[2.75, 7.0, 7.001, 12.0][..], 2e-3),
+        ] {
+            let mut t = vec![start];
+            let mut a: f64 = start;
+            for &b in cuts {
+                let n = ((b - a) / step - 1e-9).ceil().max(1.0) as usize;
+                t.extend((1..n).map(|i| a + (b - a) * i as f64 / n as f64));
+                t.push(b);
+                a = b;
+            }
+            assert!(counted_step_keys(&t).is_some(), "a step grid's steps are counted");
+            check(&t, "step grid");
+            let reversed: Vec<f64> = t.iter().rev().copied().collect();
+            check(&reversed, "step grid backwards");
+        }
+        // Repeated steps: constant, all equal times (steps of zero), zeros of both signs.
+        check(&(0..1000).map(f64::from).collect::<Vec<_>>(), "equal steps");
+        check(&[3.0; 50], "zero steps");
+        check(&[0.0, -0.0, 0.0, -0.0, -0.0, 0.0, 0.0], "zeros of both signs");
+        // Few distinct steps of either sign in random order and multiplicity, around the limit.
+        for kinds in [1, 2, 3, 16, 31, 32, 33, 34, 40] {
+            let values: Vec<i32> = (0..kinds).map(|i| (i + 1) * if i % 3 == 0 { -7 } else { 5 }).collect();
+            for n in [kinds as usize, 63, 64, 65, 1000] {
+                let mut steps: Vec<i32> = values.clone();
+                steps.extend((kinds as usize..n).map(|_| values[next() as usize % values.len()]));
+                check(&summed(&steps), "few distinct");
+                steps.reverse();
+                check(&summed(&steps), "few distinct, reversed");
+            }
+        }
+        // One step too many, first, inside or last.
+        for position in [0, 10, 32, 500, 999] {
+            let mut steps: Vec<i32> = (0..1000).map(|i| i % 32 + 1).collect();
+            steps[position] = 100;
+            check(&summed(&steps), "a 33rd step");
+        }
+        // Keys that share a slot (and those after it): the probing keeps them apart, and wraps
+        // at the table's end.
+        for slot in [7, STEP_SLOTS - 1] {
+            let colliding: Vec<f64> = (1_u64..)
+                .map(|i| f64::from_bits(1e-3_f64.to_bits() + i))
+                .filter(|v| step_slot(v.to_bits()) == slot)
+                .take(COUNTED_STEPS)
+                .collect();
+            // The steps v − 0 and 0 − v are exact: a column 0, v₁, 0, v₂, … steps by ±vᵢ.
+            for n in [1, 8, 15, 16, 17, 200] {
+                let mut t = vec![0.0];
+                for _ in 0..n {
+                    t.push(colliding[next() as usize % 16]);
+                    t.push(0.0);
+                }
+                check(&t, "colliding keys");
+            }
+            let mut t = vec![0.0];
+            t.extend(&colliding);
+            check(&t, "colliding keys, increasing");
+        }
+        // Random finite times (many distinct steps: the selection).
+        for n in [2, 3, 100, 4097] {
+            let t: Vec<f64> = (0..n).map(|_| (f64::from_bits(next() >> 2) - 1.0) * 1e3).collect();
+            check(&t, "random");
+        }
     }
 
     /// The walking interpolator gives `interpolate`'s number, to the bit, for queries in order
