@@ -79,6 +79,21 @@ pub struct SyncMachine {
     nu0: f64,
     /// Synchronising coefficient ∂P_e/∂δ at the operating point (K_s or K_1).
     k_sync: f64,
+    /// The classical model's peak power |E'|·V/X, so that an evaluation multiplies the sine by
+    /// one factor: the same bits as `|E'| * V / X * sin δ`, which is evaluated left to right.
+    p_peak: f64,
+    /// The shaft's mechanical power, decided once from `condenser` and `mechanical` (and updated
+    /// with the speed it refers to): an evaluation no longer tests both.
+    shaft: Shaft,
+}
+
+/// The prime mover as an evaluation sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Shaft {
+    /// A constant power: the dispatch's (governor frozen), or none for a condenser.
+    Power(f64),
+    /// A constant torque: the power `p_mech0 · ν / ν₀` (in that order, for the bits).
+    Torque { p_mech0: f64, nu0: f64 },
 }
 
 /// State indices.
@@ -114,13 +129,35 @@ impl SyncMachine {
                 (e_fd, d0, eq0, k1)
             }
         };
-        let mut m = Self { p, excitation, delta0, eq0, damping: 0.0, p_mech0: 0.0, nu0: 1.0, k_sync };
+        let p_peak = excitation * v / p.x_transient;
+        let mut m = Self {
+            p,
+            excitation,
+            delta0,
+            eq0,
+            damping: 0.0,
+            p_mech0: 0.0,
+            nu0: 1.0,
+            k_sync,
+            p_peak,
+            shaft: Shaft::Power(0.0),
+        };
         m.damping = match damping {
             Damping::Ratio(zeta) => 2.0 * zeta * m.natural_frequency_rad_s() * p.tau_m_s,
             Damping::Coefficient(d) => d,
         };
         m.p_mech0 = m.synchronous_power(&m.initial_state());
+        m.shaft = m.shaft();
         m
+    }
+
+    /// The prime mover of the parameters, the dispatch's power and the steady speed.
+    fn shaft(&self) -> Shaft {
+        match (self.p.condenser, self.p.mechanical) {
+            (true, _) => Shaft::Power(0.0),
+            (false, Mechanical::ConstantPower) => Shaft::Power(self.p_mech0),
+            (false, Mechanical::ConstantTorque) => Shaft::Torque { p_mech0: self.p_mech0, nu0: self.nu0 },
+        }
     }
 
     pub fn dim(&self) -> usize {
@@ -136,6 +173,7 @@ impl SyncMachine {
     #[must_use]
     pub fn at_grid_speed(mut self, nu_g0: f64) -> Self {
         self.nu0 = nu_g0;
+        self.shaft = self.shaft();
         self
     }
 
@@ -170,7 +208,7 @@ impl SyncMachine {
     pub fn synchronous_power(&self, x: &[f64]) -> f64 {
         let v = self.p.bus_voltage;
         match self.p.model {
-            MachineModel::Classical => self.excitation * v / self.p.x_transient * x[DELTA].sin(),
+            MachineModel::Classical => self.p_peak * x[DELTA].sin(),
             MachineModel::OneAxis => {
                 let (vd, vq) = (v * x[DELTA].sin(), v * x[DELTA].cos());
                 vd * self.i_d(x) + vq * vd / self.p.x_q
@@ -190,12 +228,9 @@ impl SyncMachine {
 
     /// Mechanical power on the shaft, pu.
     pub fn mechanical_power(&self, x: &[f64]) -> f64 {
-        if self.p.condenser {
-            return 0.0;
-        }
-        match self.p.mechanical {
-            Mechanical::ConstantPower => self.p_mech0,
-            Mechanical::ConstantTorque => self.p_mech0 * x[NU] / self.nu0,
+        match self.shaft {
+            Shaft::Power(p) => p,
+            Shaft::Torque { p_mech0, nu0 } => p_mech0 * x[NU] / nu0,
         }
     }
 
@@ -352,6 +387,36 @@ mod tests {
                 m.derivatives(&x, 0.99, &mut dx);
                 assert!(dx.iter().all(|d| d.abs() < 1e-12), "{model:?} {mechanical:?}: {dx:?}");
                 assert!((m.electrical_power(&x, 0.99) - 0.7).abs() < 1e-12);
+            }
+        }
+    }
+
+    /// The precomputed peak power and shaft give the bits of the formulas they replace, for
+    /// every kind of shaft, with and without the condenser, at states off the operating point.
+    #[test]
+    fn the_precomputed_powers_are_the_formulas_to_the_bit() {
+        for condenser in [false, true] {
+            for mechanical in [Mechanical::ConstantPower, Mechanical::ConstantTorque] {
+                let section = MachineSection {
+                    model: MachineModel::Classical,
+                    mechanical,
+                    rating_mva: Some(420.0),
+                    ..MachineSection::default()
+                };
+                let mut p = SyncParams::from_section(&section, 400.0, 50.0, 7.9, 280.0);
+                p.condenser = condenser;
+                let m = SyncMachine::new(p, Damping::Ratio(0.2)).at_grid_speed(0.996);
+                for k in 0..50 {
+                    let x = [0.03 * f64::from(k) - 0.4, 0.99 + 0.0007 * f64::from(k)];
+                    let sync = m.excitation * m.p.bus_voltage / m.p.x_transient * x[DELTA].sin();
+                    assert_eq!(m.synchronous_power(&x).to_bits(), sync.to_bits());
+                    let mech = match (condenser, mechanical) {
+                        (true, _) => 0.0,
+                        (false, Mechanical::ConstantPower) => m.p_mech0,
+                        (false, Mechanical::ConstantTorque) => m.p_mech0 * x[NU] / m.nu0,
+                    };
+                    assert_eq!(m.mechanical_power(&x).to_bits(), mech.to_bits(), "{condenser} {mechanical:?}");
+                }
             }
         }
     }
