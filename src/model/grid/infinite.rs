@@ -19,6 +19,9 @@ pub struct FrequencyProfile {
     nominal_hz: f64,
     /// The last point (t, Δf), from which the deviation is held; NaN without points.
     held: (f64, f64),
+    /// The grid speed from the last point on, `1 + Δf/f₀` of the held deviation: computed once,
+    /// the same bits as every evaluation there computed (most of a run is the hold).
+    held_nu: f64,
     /// Index of the segment of the last lookup (`times_s[i] <= t < times_s[i + 1]`).
     cursor: Cell<usize>,
     /// The last (t, ν_g) asked for: the post-step hook and the next step's first stage ask for
@@ -44,6 +47,7 @@ impl FrequencyProfile {
             deviation_hz: points.iter().map(|p| p[1]).collect(),
             nominal_hz,
             held,
+            held_nu: 1.0 + held.1 / nominal_hz,
             cursor: Cell::new(0),
             last: Cell::new((f64::NAN, f64::NAN)),
         }
@@ -67,6 +71,10 @@ impl FrequencyProfile {
     /// Grid speed ν_g at `t`, per unit of nominal frequency.
     #[inline]
     pub fn nu_g(&self, t: f64) -> f64 {
+        // Held from the last point on: the value without the lookups (never without points).
+        if t >= self.held.0 {
+            return self.held_nu;
+        }
         let (t_last, nu_last) = self.last.get();
         if t.to_bits() == t_last.to_bits() {
             return nu_last;
@@ -104,6 +112,8 @@ mod tests {
         probes.extend([80.0, -9.0, 30.0, 30.0, 1e-3, 73.0 - 5.0, ts[57], ts[3]]);
         for &t in &probes {
             assert_eq!(g.deviation_hz(t).to_bits(), interpolate(&ts, &ys, t).to_bits(), "t = {t}");
+            // The grid speed too, in the hold (computed once) as before it.
+            assert_eq!(g.nu_g(t).to_bits(), (1.0 + interpolate(&ts, &ys, t) / 60.0).to_bits(), "t = {t}");
         }
         assert_eq!(g.nu_g(ts[10]), 1.0 + ys[10] / 60.0);
         assert_eq!(FrequencyProfile::new(&[], 50.0).deviation_hz(1.0).is_nan(), interpolate(&[], &[], 1.0).is_nan());
