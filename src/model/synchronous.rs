@@ -206,10 +206,11 @@ impl SyncMachine {
 
     /// Electrical power without the damping term.
     pub fn synchronous_power(&self, x: &[f64]) -> f64 {
-        let v = self.p.bus_voltage;
         match self.p.model {
             MachineModel::Classical => self.p_peak * x[DELTA].sin(),
             MachineModel::OneAxis => {
+                // Loaded here only: the classical evaluation does not keep it across the sine.
+                let v = self.p.bus_voltage;
                 let (vd, vq) = (v * x[DELTA].sin(), v * x[DELTA].cos());
                 vd * self.i_d(x) + vq * vd / self.p.x_q
             }
