@@ -392,7 +392,14 @@ impl StepGrid {
         let mut breaks = Vec::with_capacity(cuts.len());
         for &b in &cuts {
             let n = ((b - a) / step - 1e-9).ceil().max(1.0) as usize;
-            times.extend((1..n).map(|i| a + (b - a) * i as f64 / n as f64));
+            // The index as an f64 from an i32 where the segment allows (always, short of 2³¹
+            // steps): the same exact value, converted two at a time by one instruction (from a
+            // usize, six instructions for two).
+            if let Ok(n_i32) = i32::try_from(n) {
+                times.extend((1..n_i32).map(|i| a + (b - a) * f64::from(i) / n as f64));
+            } else {
+                times.extend((1..n).map(|i| a + (b - a) * i as f64 / n as f64));
+            }
             breaks.push(times.len());
             times.push(b);
             a = b;
@@ -782,6 +789,32 @@ mod tests {
         let off = StepGrid::new(0.0, 1.0, 1e-3, &[0.5005]);
         assert!(off.times().contains(&0.5005));
         assert!(off.times().windows(2).all(|w| w[1] - w[0] <= 1e-3 + 1e-15));
+    }
+
+    /// The times are `a + (b − a)·i/n` with `i` and `n` converted from usize, to the bit,
+    /// whichever integer type the grid converts its index from.
+    #[test]
+    fn the_grid_times_are_the_segment_formula_to_the_bit() {
+        for (start, end, step, breaks) in [
+            (0.0, 10.0, 1e-3, &[1.0, 2.0, 3.0][..]),
+            (-5.0, 100.0, 1e-3, &[0.137, 3.3][..]),
+            (2.5, 12.0, 7e-4, &[2.75, 7.0, 7.001][..]),
+            (0.0, 1.0, 0.3, &[][..]),
+        ] {
+            let g = StepGrid::new(start, end, step, breaks);
+            let mut cuts: Vec<f64> = breaks.iter().copied().filter(|&b| b > start && b < end).collect();
+            cuts.push(end);
+            let mut expected = vec![start];
+            let mut a: f64 = start;
+            for b in cuts {
+                let n = ((b - a) / step - 1e-9).ceil().max(1.0) as usize;
+                expected.extend((1..n).map(|i| a + (b - a) * i as f64 / n as f64));
+                expected.push(b);
+                a = b;
+            }
+            let bits = |t: &[f64]| t.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(g.times()), bits(&expected), "{start}..{end} by {step}");
+        }
     }
 
     #[test]
