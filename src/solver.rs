@@ -332,8 +332,10 @@ impl<B: Buffer> Adams<B> {
         {
             let at = |j: usize| &ring[(head + j) % RING].as_ref()[..n];
             let (f0, f1, f2, f3) = (at(0), at(1), at(2), at(3));
+            // The oldest derivative first: f_n, the one the last evaluation has just given, joins
+            // the sum last, so the step waits on one product and one addition after it, not three.
             for (((((p, &xi), a), b), c), d) in predicted.iter_mut().zip(&*x).zip(f0).zip(f1).zip(f2).zip(f3) {
-                *p = xi + h * (AB4[0] * a + AB4[1] * b + AB4[2] * c + AB4[3] * d);
+                *p = xi + h * (AB4[3] * d + AB4[2] * c + AB4[1] * b + AB4[0] * a);
             }
         }
         let d = self.dim;
