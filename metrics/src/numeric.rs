@@ -83,7 +83,8 @@ pub fn interpolate_from(t: &[f64], y: &[f64], at: f64, cursor: &mut usize) -> f6
 }
 
 /// ∫ y dt over `[a, b]` by the trapezoidal rule on the sample grid, with the end points
-/// interpolated linearly so that a window need not fall on samples.
+/// interpolated linearly so that a window need not fall on samples. `t` increases (a trace's
+/// times, checked when it is built): the samples inside are found by binary search.
 pub fn integrate(t: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
     if b <= a || t.len() < 2 {
         return 0.0;
@@ -286,9 +287,7 @@ const STEP_SLOTS: usize = 2 * COUNTED_STEPS;
 /// matches a step whose slot it is. Only a step that does not find itself there looks at the
 /// counts, which tell the free slots.
 fn counted_step_keys(t: &[f64]) -> Option<Vec<(i64, usize)>> {
-    let mut bits = [0_u64; STEP_SLOTS];
-    bits[0] = 1;
-    debug_assert!(bits.iter().enumerate().all(|(slot, &b)| step_slot(b) != slot));
+    let mut bits = FREE_SLOTS;
     // 0: the slot is free.
     let mut counts = [0_usize; STEP_SLOTS];
     let mut distinct = 0;
@@ -324,6 +323,14 @@ fn counted_step_keys(t: &[f64]) -> Option<Vec<(i64, usize)>> {
     counted.sort_unstable();
     Some(counted)
 }
+
+/// The bits of the free slots of [`counted_step_keys`]'s table: bits whose own slot is another
+/// (0 belongs in slot 0, 1 elsewhere), so that no step finds them in its slot.
+const FREE_SLOTS: [u64; STEP_SLOTS] = {
+    let mut bits = [0; STEP_SLOTS];
+    bits[0] = 1;
+    bits
+};
 
 /// The slot of a step's bits in the table of [`counted_step_keys`]: the top bits of the bits
 /// times 2⁶⁴/φ, which spreads steps a few ulps apart (a grid's steps) over the whole table.
@@ -535,6 +542,7 @@ mod tests {
             keys.dedup();
             keys.len()
         };
+        assert!(FREE_SLOTS.iter().enumerate().all(|(slot, &b)| step_slot(b) != slot), "a free slot's bits are its own");
         // Each input says whether it is counted or selected, so both paths are compared.
         let check = |t: &[f64], what: &str| {
             assert_eq!(median_step(t).to_bits(), reference(t).to_bits(), "{what}: {} samples", t.len());

@@ -296,6 +296,7 @@ impl Sums {
 
     /// [`Sums::of`] on a basis of `P` columns.
     fn on<const P: usize>(s: &Series, c: &[f64], d: &[f64]) -> Self {
+        debug_assert_eq!((c.len(), d.len()), (s.len(), s.len()), "columns of the series' length");
         // Both columns' coordinates (as `coordinates` gives them) in one pass.
         let (mut qc, mut qd) = ([0.0; MAX_POWERS], [0.0; MAX_POWERS]);
         for (row, (&cj, &dj)) in s.q.iter().zip(c.iter().zip(d)) {

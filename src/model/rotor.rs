@@ -7,11 +7,9 @@
 /// last input of an evaluation to be ready (after the machine's sine, or a network's solution),
 /// and the state's next step waits on this result. A division there (13 to 20 cycles of latency)
 /// stood on that chain at every evaluation; the reciprocal is taken while the power is still being
-/// computed, and only a multiplication follows it. The result differs from the quotient by at
-/// most an ulp (two roundings instead of one). The 10-s fixed-speed case's simulation took 12 %
-/// less time (`fixed_speed_simulate_only`, 327 → 286 µs in one of the VM's speeds); of the
-/// bundled suites' scores a few moved, by 1e-13 of their value and 4e-9 for one damping ratio
-/// (the mode fit's own convergence tolerance).
+/// computed, and only a multiplication follows it. For a normal τ_m·ν the result differs from
+/// the quotient by at most an ulp (two roundings instead of one); README, Performance, has what
+/// it saved and how far the scores moved.
 #[inline]
 pub fn acceleration(tau_m_s: f64, nu: f64, p_mech: f64, p_elec: f64) -> f64 {
     (p_mech - p_elec) * (1.0 / (tau_m_s * nu))

@@ -741,7 +741,7 @@ mod tests {
             self.station.derivatives(t, &x[..g], nu_g, &mut dx[..g]);
             let load = if t >= 1.0 { self.step } else { 0.0 };
             let frades = (self.station.electrical_power(&x[..g]) - self.p_e0) / self.s_g;
-            dx[g] = (frades - load) / (self.tau_g * nu_g);
+            dx[g] = super::rotor::acceleration(self.tau_g, nu_g, frades, load);
         }
         fn after_step(&mut self, t: f64, x: &mut [f64]) {
             let g = self.station.dim();
