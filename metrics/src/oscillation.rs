@@ -378,15 +378,20 @@ const WELL_OUTSIDE: f64 = 1e-5;
 /// background (what [`Sums::of`] avoids), so there are none where `|c⊥|²` or `|d⊥|²` is below
 /// [`WELL_OUTSIDE`] of its column's square. Only the grid ranks candidates by these; a fit's own
 /// coefficients and residuals come from [`Sums::of`] and its rows.
+type OnePass = Moments<f64>;
+
+/// The sums a pass over the rows adds for a candidate's columns `c` and `d`: their products with
+/// each basis column (`qc`, `qd`), with each other and with `x⊥`. On `f64` they are [`OnePass`];
+/// on [`f64x2`] the grid's two lanes ([`Lanes`]).
 #[derive(Default)]
-struct OnePass {
-    qc: [f64; MAX_POWERS],
-    qd: [f64; MAX_POWERS],
-    cc: f64,
-    cd: f64,
-    dd: f64,
-    cx: f64,
-    dx: f64,
+struct Moments<T> {
+    qc: [T; MAX_POWERS],
+    qd: [T; MAX_POWERS],
+    cc: T,
+    cd: T,
+    dd: T,
+    cx: T,
+    dx: T,
 }
 
 impl OnePass {
@@ -671,16 +676,7 @@ fn two_passes(s: &Series, p: [f64; 2], cols: &mut Columns) -> Sums {
 /// lane's numbers are those of the same steps on plain `f64`. Left to itself on `[f64; 2]` lanes,
 /// LLVM pairs a row's cosine with its sine instead and spends as many shuffles as arithmetic (58
 /// instructions a pair of rows on a ramp's basis, 45 as vectors).
-#[derive(Default)]
-struct Lanes {
-    qc: [f64x2; MAX_POWERS],
-    qd: [f64x2; MAX_POWERS],
-    cc: f64x2,
-    cd: f64x2,
-    dd: f64x2,
-    cx: f64x2,
-    dx: f64x2,
-}
+type Lanes = Moments<f64x2>;
 
 impl Lanes {
     /// Adds a pair of rows' products with the first `P` columns of the basis.
@@ -703,6 +699,23 @@ impl Lanes {
         self.cc += re * re;
         self.cd += re * im;
         self.dd += im * im;
+    }
+
+    /// The sums of both lanes added: the even rows' and the odd rows' of [`OnePass`].
+    fn total(&self) -> OnePass {
+        let total = |a: f64x2| {
+            let [even, odd] = a.to_array();
+            even + odd
+        };
+        OnePass {
+            qc: self.qc.map(total),
+            qd: self.qd.map(total),
+            cc: total(self.cc),
+            cd: total(self.cd),
+            dd: total(self.dd),
+            cx: total(self.cx),
+            dx: total(self.dx),
+        }
     }
 }
 
@@ -755,19 +768,7 @@ fn grid_sums<const P: usize>(s: &Series, sigma: f64, omega: f64) -> OnePass {
         walk(s, start, w, |pair, re, im| lanes.add_basis::<P>(pair, re, im));
         walk(s, start, w, |pair, re, im| lanes.add_products(pair, re, im))
     };
-    let total = |a: f64x2| {
-        let [even, odd] = a.to_array();
-        even + odd
-    };
-    let mut one = OnePass {
-        qc: lanes.qc.map(total),
-        qd: lanes.qd.map(total),
-        cc: total(lanes.cc),
-        cd: total(lanes.cd),
-        dd: total(lanes.dd),
-        cx: total(lanes.cx),
-        dx: total(lanes.dx),
-    };
+    let mut one = lanes.total();
     one.qc[0] *= s.q[0][0];
     one.qd[0] *= s.q[0][0];
     let n = s.len();
