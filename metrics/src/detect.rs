@@ -64,7 +64,8 @@ pub fn sliding_rocof(t: &[f64], y: &[f64], window_s: f64) -> Vec<Option<f64>> {
     (0..n)
         .map(|i| {
             let (from, to) = sums.edges(i)?;
-            // The edges only move forward: walked on from the last sample's.
+            // The edges only move forward: walked on from the last sample's (not by `at`, whose
+            // walk also looks back: 4 % more instructions in a one-hour recording's detection).
             while t[lo] < from {
                 lo += 1;
             }
