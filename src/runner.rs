@@ -13,7 +13,7 @@ use crate::error::{num, Error, Problem, Result};
 use crate::import::{self, quality, Bases, ImportOptions};
 use crate::model::{build_case, CaseModel, ROW_HEAD};
 use crate::results::{CaseRun, InputFile, SuiteRun};
-use crate::solver::{integrate_with, Method, Recorder, StepGrid};
+use crate::solver::{ColumnRecorder, Method, StepGrid};
 use inertia_metrics::compare::{compare, ReferenceComparison};
 use inertia_metrics::detect::{detect_events, DetectOptions};
 use inertia_metrics::families::{self, rte::GridFormingDeclaration, CaseContext, Family, VerdictsSection};
@@ -86,95 +86,6 @@ pub fn simulate_model(
     simulate_model_with(model, profile, step_s, Method::default())
 }
 
-/// Rows the recorder gathers before it moves them into the columns (a block of 24 channels is
-/// 48 KiB).
-const ROWS_PER_BLOCK: usize = 256;
-
-/// The recorder of a simulation: every channel's column (frequency, power, speed, then the
-/// model's), filled from a block of rows at a time. The model writes each row into the block
-/// directly, and a block that is complete is transposed into the columns while it stays in
-/// cache.
-struct TraceRecorder {
-    width: usize,
-    block: Vec<f64>,
-    /// Grid index of the block's first row.
-    first: usize,
-    columns: Vec<Vec<f64>>,
-}
-
-impl TraceRecorder {
-    fn new(width: usize, n: usize) -> Self {
-        Self {
-            width,
-            block: vec![0.0; ROWS_PER_BLOCK * width],
-            first: 0,
-            columns: (0..width).map(|_| spare_column(n)).collect(),
-        }
-    }
-
-    /// Moves the first `rows` rows of the block into the columns, two columns a pass over the
-    /// rows: both grown first, each row's two values are read together and written in place (a
-    /// third of the instructions of a column at a time). With an odd width the last pass takes
-    /// three columns, so that no column has a pass of its own (one value a row costs most of
-    /// what three do). Out of line, so that [`Recorder::row`] is small enough to be inlined into
-    /// the integrator's step.
-    #[inline(never)]
-    fn flush(&mut self, rows: usize) {
-        let w = self.width;
-        let block = &self.block[..rows * w];
-        let mut j = 0;
-        let mut cols = &mut self.columns[..];
-        while !cols.is_empty() {
-            let take = if cols.len() == 3 { 3 } else { cols.len().min(2) };
-            let (now, rest) = cols.split_at_mut(take);
-            match now {
-                [a, b, c] => {
-                    let at = a.len();
-                    for col in [&mut *a, &mut *b, &mut *c] {
-                        col.resize(at + rows, 0.0);
-                    }
-                    let cells = a[at..].iter_mut().zip(&mut b[at..]).zip(&mut c[at..]);
-                    for (((a, b), c), r) in cells.zip(block.chunks_exact(w)) {
-                        (*a, *b, *c) = (r[j], r[j + 1], r[j + 2]);
-                    }
-                }
-                [a, b] => {
-                    let at = a.len();
-                    a.resize(at + rows, 0.0);
-                    b.resize(at + rows, 0.0);
-                    for ((a, b), r) in a[at..].iter_mut().zip(&mut b[at..]).zip(block.chunks_exact(w)) {
-                        (*a, *b) = (r[j], r[j + 1]);
-                    }
-                }
-                [a] => a.extend(block.chunks_exact(w).map(|r| r[j])),
-                _ => unreachable!("passes of one to three columns"),
-            }
-            j += take;
-            cols = rest;
-        }
-    }
-
-    /// The columns, with the rows of the points up to `last` moved in.
-    fn finish(mut self, last: usize) -> Vec<Vec<f64>> {
-        self.flush(last + 1 - self.first);
-        self.columns
-    }
-}
-
-impl Recorder for TraceRecorder {
-    #[inline]
-    fn row(&mut self, k: usize) -> &mut [f64] {
-        // The rows before `k` are final: a block is complete when its successor's first row is
-        // asked for.
-        if k == self.first + ROWS_PER_BLOCK {
-            self.flush(ROWS_PER_BLOCK);
-            self.first = k;
-        }
-        let at = (k - self.first) * self.width;
-        &mut self.block[at..at + self.width]
-    }
-}
-
 /// [`simulate_model`] with the steps taken by `method` ([`Method::Rk4`]: RK4 at every step, the
 /// reference the default is checked against).
 pub fn simulate_model_with(
@@ -187,9 +98,10 @@ pub fn simulate_model_with(
     let grid = lay_grid();
     let names = model.channel_names();
     let n = grid.len();
-    let mut rec = TraceRecorder::new(ROW_HEAD + names.len(), n);
+    let mut rec = ColumnRecorder::new((0..ROW_HEAD + names.len()).map(|_| spare_column(n)).collect());
     let mut x = model.initial_state();
-    integrate_with(model, &mut x, &grid, &mut rec, method, |_, _, _| {})
+    model
+        .integrate_into(&mut x, &grid, &mut rec, method)
         .map_err(|d| SimulationFailure { t_s: d.t_s, message: d.to_string() })?;
     let mut columns = rec.finish(n - 1).into_iter();
     let (f, p, s) =

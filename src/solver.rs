@@ -447,6 +447,93 @@ impl Recorder for () {
     }
 }
 
+/// Rows the recorder gathers before it moves them into the columns (a block of 24 channels is
+/// 48 KiB).
+const ROWS_PER_BLOCK: usize = 256;
+
+/// The recorder of a simulation: every channel's column (a trace's: frequency, power, speed,
+/// then the model's), filled from a block of rows at a time. The model writes each row into the
+/// block directly, and a block that is complete is transposed into the columns while it stays in
+/// cache.
+pub struct ColumnRecorder {
+    width: usize,
+    block: Vec<f64>,
+    /// Grid index of the block's first row.
+    first: usize,
+    columns: Vec<Vec<f64>>,
+}
+
+impl ColumnRecorder {
+    /// A recorder into `columns`, one per value of a row, each empty (with the capacity of an
+    /// earlier run's buffer, or none): they grow as blocks are moved in.
+    pub fn new(columns: Vec<Vec<f64>>) -> Self {
+        let width = columns.len();
+        Self { width, block: vec![0.0; ROWS_PER_BLOCK * width], first: 0, columns }
+    }
+
+    /// Moves the first `rows` rows of the block into the columns, two columns a pass over the
+    /// rows: both grown first, each row's two values are read together and written in place (a
+    /// third of the instructions of a column at a time). With an odd width the last pass takes
+    /// three columns, so that no column has a pass of its own (one value a row costs most of
+    /// what three do). Out of line, so that [`Recorder::row`] is small enough to be inlined into
+    /// the integrator's step.
+    #[inline(never)]
+    fn flush(&mut self, rows: usize) {
+        let w = self.width;
+        let block = &self.block[..rows * w];
+        let mut j = 0;
+        let mut cols = &mut self.columns[..];
+        while !cols.is_empty() {
+            let take = if cols.len() == 3 { 3 } else { cols.len().min(2) };
+            let (now, rest) = cols.split_at_mut(take);
+            match now {
+                [a, b, c] => {
+                    let at = a.len();
+                    for col in [&mut *a, &mut *b, &mut *c] {
+                        col.resize(at + rows, 0.0);
+                    }
+                    let cells = a[at..].iter_mut().zip(&mut b[at..]).zip(&mut c[at..]);
+                    for (((a, b), c), r) in cells.zip(block.chunks_exact(w)) {
+                        (*a, *b, *c) = (r[j], r[j + 1], r[j + 2]);
+                    }
+                }
+                [a, b] => {
+                    let at = a.len();
+                    a.resize(at + rows, 0.0);
+                    b.resize(at + rows, 0.0);
+                    for ((a, b), r) in a[at..].iter_mut().zip(&mut b[at..]).zip(block.chunks_exact(w)) {
+                        (*a, *b) = (r[j], r[j + 1]);
+                    }
+                }
+                [a] => a.extend(block.chunks_exact(w).map(|r| r[j])),
+                _ => unreachable!("passes of one to three columns"),
+            }
+            j += take;
+            cols = rest;
+        }
+    }
+
+    /// The columns, with the rows of the points up to `last` moved in.
+    pub fn finish(mut self, last: usize) -> Vec<Vec<f64>> {
+        self.flush(last + 1 - self.first);
+        self.columns
+    }
+}
+
+impl Recorder for ColumnRecorder {
+    #[inline]
+    fn row(&mut self, k: usize) -> &mut [f64] {
+        // The rows before `k` are final: a block is complete when its successor's first row is
+        // asked for.
+        if k == self.first + ROWS_PER_BLOCK {
+            self.flush(ROWS_PER_BLOCK);
+            self.first = k;
+        }
+        let at = (k - self.first) * self.width;
+        &mut self.block[at..at + self.width]
+    }
+}
+
 /// Integrates `sys` over the grid from state `x`, calling `observe(sys, t, x)` at every grid
 /// point (the initial one included), after the post-step hook: what is observed at `t` has its
 /// clamps applied and the discrete events due at `t` switched.

@@ -24,7 +24,7 @@ use crate::config::profile::{GridSection, InfiniteGrid, IslandGrid, IslandLevel}
 use crate::config::unit::{MachineModel, Technology};
 use crate::config::{ProfileFile, UnitFile};
 use crate::error::{num, Problem};
-use crate::solver::Dynamics;
+use crate::solver::{integrate_with, ColumnRecorder, Diverged, Dynamics, Method, StepGrid};
 use grid::infinite::FrequencyProfile;
 use grid::island::{AggregatedIsland, IslandParams, NetworkIsland};
 use grid_following::GridFollowing;
@@ -98,6 +98,19 @@ pub trait CaseModel: Dynamics {
     /// Whether the unit has a rotor whose speed the trace records (converters have none).
     fn has_speed(&self) -> bool {
         true
+    }
+    /// Integrates the model from `x` over `grid` into the trace's recorder by `method`: the
+    /// solver's loop compiled for each model type (a default method is instantiated for every
+    /// implementation), so that each step calls the model's evaluation directly, where the
+    /// compiler can inline it, not through the vtable of a `dyn CaseModel`.
+    fn integrate_into(
+        &mut self,
+        x: &mut [f64],
+        grid: &StepGrid,
+        rec: &mut ColumnRecorder,
+        method: Method,
+    ) -> Result<(), Diverged> {
+        integrate_with(self, x, grid, rec, method, |_, _, _| {})
     }
     /// States that integrate a steady flow and so change in steady state (a store's charge while
     /// it delivers its dispatch): left out of the initial steady-state check.
