@@ -9,6 +9,8 @@
 //! which keep the digits of columns close to the background, then its residuals); the columns
 //! are carried from sample to sample by one complex (or hyperbolic) multiplication, exact every
 //! 16 samples (the grid's, which only rank its candidates, two samples at a time throughout).
+//! What the grids need of a series' shape alone (its length, step and basis), not of its signal,
+//! is computed once per shape on a thread and kept for the next window of that shape (a plan).
 //! The background is a straight line, or up to a quadratic on a ramp (a curving ramp) and up to a
 //! cubic after a load step (the grid's governor response), each further term kept only where it
 //! divides the residual by [`TERM_RATIO`]: the background a signal needs and no more, so neither a
@@ -31,8 +33,10 @@
 
 use crate::numeric::{index_at_or_before, interpolate_from};
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
+use std::cell::{OnceCell, RefCell};
 use std::f64::consts::PI;
 use std::fmt;
+use std::rc::Rc;
 use wide::f64x2;
 
 /// A mode needs at least this many of its cycles inside the fitted span.
@@ -254,6 +258,7 @@ fn row_dot<const P: usize>(row: &[f64; MAX_POWERS], beta: &[f64; MAX_POWERS]) ->
 /// products add back the basis columns above it, sums of the coordinates' squares: no
 /// difference of two large numbers, where `c·c − Σ q_k·c²` would lose the digits of a column
 /// that lies close to the background (a slow exponential on a cubic: 5 % of the residual).
+#[derive(Clone, Copy)]
 struct Sums {
     qc: [f64; MAX_POWERS],
     qd: [f64; MAX_POWERS],
@@ -635,30 +640,47 @@ fn minimise(
 
 /// The start of the search for each background degree `1..=max_degree` (index `degree − 1`): the
 /// best (σ, ω) of a grid over frequency and damping and its residual sum of squares. One pass
-/// over the rows per candidate gives every background's fit ([`grid_sums`]). Out of line, as is
-/// the rare fallback: the pass, the search's hottest loop, compiles to the same code whatever
-/// its callers become (inlined into a larger body, it once took 60 % more instructions, spilling
-/// registers).
+/// over the rows per candidate gives every background's fit ([`grid_sums`]); where the series'
+/// shape has been searched before on this thread, the candidates' sums that do not depend on the
+/// signal are the plan's ([`GridCandidate`]), and the pass sums only the signal's products
+/// ([`signal_sums`]), the same numbers. Out of line, as is the rare fallback: the pass, the
+/// search's hottest loop, compiles to the same code whatever its callers become (inlined into a
+/// larger body, it once took 60 % more instructions, spilling registers).
 #[inline(never)]
-fn sinusoid_grid(s: &Series, max_degree: usize, omega_lo: f64, omega_hi: f64) -> Vec<([f64; 2], f64)> {
+fn sinusoid_grid(s: &Series, plan: &Plan, max_degree: usize, omega_lo: f64, omega_hi: f64) -> Vec<([f64; 2], f64)> {
     let mut best = vec![([0.0, omega_lo], f64::INFINITY); max_degree];
     let mut cols = Columns::default();
+    let mut rank = |p: [f64; 2], sums: Option<Sums>| {
+        let sums = sums.unwrap_or_else(|| two_passes(s, p, &mut cols));
+        for (degree, best) in (1..=max_degree).zip(best.iter_mut()) {
+            let r = sums.solve(s, degree).map_or(f64::INFINITY, |(_, rss)| rss);
+            if r < best.1 {
+                *best = (p, r);
+            }
+        }
+    };
+    if let Some(known) = plan.grid.get() {
+        for c in known {
+            rank(c.p, c.sums.map(|partial| signal_sums(s, c, partial)));
+        }
+        return best;
+    }
     let steps = 40;
+    let mut learned = Vec::new();
     for i in 0..=steps {
         let omega = omega_lo * (omega_hi / omega_lo).powf(f64::from(i) / f64::from(steps));
         for zeta in [0.05, 0.2, 0.45] {
             let p = [zeta / (1.0_f64 - zeta * zeta).sqrt() * omega, omega];
+            let walk = Walk::new(s.dt, p[0], omega);
             // The basis of a ramp has three columns, of a load step four.
-            let one = if max_degree == 2 { grid_sums::<3>(s, p[0], omega) } else { grid_sums::<4>(s, p[0], omega) };
-            let sums = one.sums().unwrap_or_else(|| two_passes(s, p, &mut cols));
-            for (degree, best) in (1..=max_degree).zip(best.iter_mut()) {
-                let r = sums.solve(s, degree).map_or(f64::INFINITY, |(_, rss)| rss);
-                if r < best.1 {
-                    *best = (p, r);
-                }
-            }
+            let (one, last) = if max_degree == 2 { grid_sums::<3>(s, &walk) } else { grid_sums::<4>(s, &walk) };
+            let sums = one.sums();
+            learned.push(GridCandidate { p, walk, last, sums: sums.map(Sums::without_signal) });
+            rank(p, sums);
         }
     }
+    // Set once: nothing else searches with this plan between the `get` above and here.
+    let _ = plan.grid.set(learned);
     best
 }
 
@@ -725,7 +747,7 @@ impl Lanes {
 /// from the same start computes the same numbers, so two walks that sum different things see the
 /// same columns.
 #[inline]
-fn walk(
+fn walk_pairs(
     s: &Series,
     (mut re, mut im): (f64x2, f64x2),
     (wr, wi): (f64x2, f64x2),
@@ -738,44 +760,105 @@ fn walk(
     (re, im)
 }
 
+/// A grid candidate's columns `e^{−σt}·cos ωt`, `e^{−σt}·sin ωt` as the pass walks them: their
+/// values at the first pair of rows (rows 0 and 1, as two lanes) and the complex factor
+/// `e^{(−σ + iω)·2dt}` from one pair to the next.
+#[derive(Clone, Copy)]
+struct Walk {
+    start: (f64x2, f64x2),
+    w: (f64x2, f64x2),
+}
+
+impl Walk {
+    fn new(dt: f64, sigma: f64, omega: f64) -> Self {
+        let step = |t: f64| {
+            let (sin, cos) = (omega * t).sin_cos();
+            let e = (-sigma * t).exp();
+            [e * cos, e * sin]
+        };
+        let (first, [wr, wi]) = (step(dt), step(2.0 * dt));
+        Self {
+            start: (f64x2::new([1.0, first[0]]), f64x2::new([0.0, first[1]])),
+            w: (f64x2::splat(wr), f64x2::splat(wi)),
+        }
+    }
+}
+
 /// The one pass ([`OnePass`]) over the grid candidate `e^{−σt}·cos ωt`, `e^{−σt}·sin ωt` on the
 /// first `P` columns of the basis, two rows at a time ([`Lanes`]), each lane's columns carried
-/// from pair to pair by one complex multiplication by `e^{(−σ + iω)·2dt}` and never restarted
-/// (within 4e-14 of the envelope over 400 rows: enough to rank the candidates). On a ramp's basis
-/// (three columns) one walk over the rows sums everything; on a load step's (four), the thirteen
-/// sums and the two columns no longer fit in the 16 vector registers of x86_64, and one walk
-/// that holds them all spills and shuffles registers (74 instructions a pair of rows): the
-/// basis's sums and the products are then two walks (34 and 27), each carrying the columns anew.
-fn grid_sums<const P: usize>(s: &Series, sigma: f64, omega: f64) -> OnePass {
-    let step = |t: f64| {
-        let (sin, cos) = (omega * t).sin_cos();
-        let e = (-sigma * t).exp();
-        [e * cos, e * sin]
-    };
-    let (first, [wr, wi]) = (step(s.dt), step(2.0 * s.dt));
-    let start = (f64x2::new([1.0, first[0]]), f64x2::new([0.0, first[1]]));
-    let w = (f64x2::splat(wr), f64x2::splat(wi));
+/// from pair to pair by one complex multiplication ([`Walk`]) and never restarted (within 4e-14
+/// of the envelope over 400 rows: enough to rank the candidates); also the columns' values after
+/// the last pair (the last row's, on an odd number of rows). On a ramp's basis (three columns)
+/// one walk over the rows sums everything; on a load step's (four), the thirteen sums and the two
+/// columns no longer fit in the 16 vector registers of x86_64, and one walk that holds them all
+/// spills and shuffles registers (74 instructions a pair of rows): the basis's sums and the
+/// products are then two walks (34 and 27), each carrying the columns anew.
+fn grid_sums<const P: usize>(s: &Series, walk: &Walk) -> (OnePass, [f64; 2]) {
+    let (start, w) = (walk.start, walk.w);
     let mut lanes = Lanes::default();
     let (re, im) = if P <= 3 {
         // Products first, and those with `x⊥` first among them: the order in which the register
         // allocator keeps all fifteen vectors with a single spill (47 or 49 instructions a pair
         // in the other orders tried).
-        walk(s, start, w, |pair, re, im| {
+        walk_pairs(s, start, w, |pair, re, im| {
             lanes.add_products(pair, re, im);
             lanes.add_basis::<P>(pair, re, im);
         })
     } else {
-        walk(s, start, w, |pair, re, im| lanes.add_basis::<P>(pair, re, im));
-        walk(s, start, w, |pair, re, im| lanes.add_products(pair, re, im))
+        walk_pairs(s, start, w, |pair, re, im| lanes.add_basis::<P>(pair, re, im));
+        walk_pairs(s, start, w, |pair, re, im| lanes.add_products(pair, re, im))
     };
+    let last = [re.to_array()[0], im.to_array()[0]];
     let mut one = lanes.total();
     one.qc[0] *= s.q[0][0];
     one.qd[0] *= s.q[0][0];
     let n = s.len();
     if n % 2 == 1 {
-        one.add(&s.q[n - 1], s.x_perp[n - 1], re.to_array()[0], im.to_array()[0]);
+        one.add(&s.q[n - 1], s.x_perp[n - 1], last[0], last[1]);
     }
-    one
+    (one, last)
+}
+
+/// A candidate of the grid as a plan keeps it: (σ, ω), its walk, its columns after the last pair,
+/// and the sums of [`OnePass::sums`] that do not depend on the signal (`cx`, `dx` zero; `None`
+/// where the candidate is left to [`two_passes`]).
+struct GridCandidate {
+    p: [f64; 2],
+    walk: Walk,
+    last: [f64; 2],
+    sums: Option<Sums>,
+}
+
+impl Sums {
+    /// The sums without the signal's products: what a plan keeps of a candidate.
+    fn without_signal(self) -> Self {
+        Self { cx: 0.0, dx: 0.0, ..self }
+    }
+}
+
+/// The candidate's sums on this series: the plan's `partial` with the products of the columns
+/// and `x⊥`, the lanes walked and added, and the odd row added, exactly as in [`grid_sums`], so
+/// the same bits (a test holds them to it).
+fn signal_sums(s: &Series, c: &GridCandidate, partial: Sums) -> Sums {
+    let (wr, wi) = c.walk.w;
+    let (mut re, mut im) = c.walk.start;
+    let (mut cx, mut dx) = (f64x2::ZERO, f64x2::ZERO);
+    for pair in &s.pairs {
+        cx += pair[MAX_POWERS] * re;
+        dx += pair[MAX_POWERS] * im;
+        (re, im) = (re * wr - im * wi, re * wi + im * wr);
+    }
+    let total = |a: f64x2| {
+        let [even, odd] = a.to_array();
+        even + odd
+    };
+    let (mut cx, mut dx) = (total(cx), total(dx));
+    let n = s.len();
+    if n % 2 == 1 {
+        cx += c.last[0] * s.x_perp[n - 1];
+        dx += c.last[1] * s.x_perp[n - 1];
+    }
+    Sums { cx, dx, ..partial }
 }
 
 /// The best damped sinusoid on the background of `degree` from the grid's start `grid`, refined by
@@ -882,31 +965,49 @@ impl<'a> BoxMeans<'a> {
     }
 }
 
+/// What the aperiodic rival's grid needs of a series' shape, not of its signal: the rates, each
+/// exponential's coordinates on the basis and its part outside it, and the products of the parts
+/// (on and above the diagonal; the pairs below are not asked for).
+struct RivalPlan {
+    rates: Vec<f64>,
+    on_basis: Vec<[f64; MAX_POWERS]>,
+    parts: Vec<Vec<f64>>,
+    gram: Vec<Vec<f64>>,
+}
+
+impl RivalPlan {
+    fn new(s: &Series, span: f64) -> Self {
+        let rates: Vec<f64> =
+            [-2.0, -0.5, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0].iter().map(|r| r / span).collect();
+        let (n, dt) = (s.len(), s.dt);
+        let exps: Vec<Vec<f64>> = rates
+            .iter()
+            .map(|&l| {
+                let mut e = Vec::with_capacity(n);
+                exponential(&mut e, n, dt, l);
+                e
+            })
+            .collect();
+        // Each exponential's coordinates on the basis and its part outside it (what `Sums::of`
+        // sums for a pair), once per rate.
+        let on_basis: Vec<[f64; MAX_POWERS]> = exps.iter().map(|e| coordinates::<MAX_POWERS>(s, e)).collect();
+        let parts: Vec<Vec<f64>> =
+            exps.iter().zip(&on_basis).map(|(e, qe)| outside::<MAX_POWERS>(s, e, qe).collect()).collect();
+        let gram = parts.iter().enumerate().map(|(i, a)| parts[i..].iter().map(|b| dot(a, b)).collect()).collect();
+        Self { rates, on_basis, parts, gram }
+    }
+}
+
 /// The residual sum of squares of the aperiodic rival: the background of `degree` plus two real
 /// exponentials, decaying or growing, or their critically damped limit (as many parameters as
 /// the damped sinusoid). The grid's exponentials, their coordinates on the background and the
-/// products of their parts outside it are computed once per rate, so a pair costs no pass over
-/// the rows.
-fn aperiodic_rss(s: &Series, degree: usize, span: f64) -> f64 {
-    let rates: Vec<f64> = [-2.0, -0.5, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0].iter().map(|r| r / span).collect();
+/// products of their parts outside it are computed once per rate, and once per series shape on a
+/// thread ([`RivalPlan`]): a pair costs no pass over the rows, and a rate one, its part's product
+/// with the signal.
+fn aperiodic_rss(s: &Series, plan: &Plan, degree: usize, span: f64) -> f64 {
+    let RivalPlan { rates, on_basis, parts, gram } = plan.rival.get_or_init(|| RivalPlan::new(s, span));
     let (n, dt) = (s.len(), s.dt);
-    let exps: Vec<Vec<f64>> = rates
-        .iter()
-        .map(|&l| {
-            let mut e = Vec::with_capacity(n);
-            exponential(&mut e, n, dt, l);
-            e
-        })
-        .collect();
-    // Each exponential's coordinates on the basis and its part outside it (what `Sums::of` sums
-    // for a pair), once per rate.
-    let on_basis: Vec<[f64; MAX_POWERS]> = exps.iter().map(|e| coordinates::<MAX_POWERS>(s, e)).collect();
-    let parts: Vec<Vec<f64>> =
-        exps.iter().zip(&on_basis).map(|(e, qe)| outside::<MAX_POWERS>(s, e, qe).collect()).collect();
     let with_x: Vec<f64> = parts.iter().map(|e| dot(e, &s.x)).collect();
-    // The products of the parts, on and above the diagonal (the pairs below are not asked for).
-    let gram: Vec<Vec<f64>> =
-        parts.iter().enumerate().map(|(i, a)| parts[i..].iter().map(|b| dot(a, b)).collect()).collect();
     let mut best = ([0.0, 0.0], f64::INFINITY);
     for (i, &l1) in rates.iter().enumerate() {
         for (m, &l2) in rates.iter().enumerate().skip(i + 1) {
@@ -943,6 +1044,53 @@ fn aperiodic_rss(s: &Series, degree: usize, span: f64) -> f64 {
     minimise(&mut res_r, |p| [p[0], p[1].max(0.0)], start, scale, true).1
 }
 
+/// What the searches of a series need of its shape alone, not of its signal: the grid's
+/// candidates ([`GridCandidate`]) and the rival's exponentials ([`RivalPlan`]), each computed by
+/// the first search that needs it and kept for the next series of the same shape on the thread
+/// (the windows of one length in a suite or a sweep). A shape is the key's: the series' length,
+/// step and basis, and the span of frequencies and time searched. The numbers do not depend on
+/// whether the plan was new: the kept sums are the ones the search computes, in the same order.
+struct Plan {
+    key: PlanKey,
+    grid: OnceCell<Vec<GridCandidate>>,
+    rival: OnceCell<RivalPlan>,
+}
+
+/// A series' shape: everything a [`Plan`] is computed from (the floats by their bits).
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct PlanKey {
+    n: usize,
+    powers: usize,
+    dt: u64,
+    omega_lo: u64,
+    omega_hi: u64,
+    span: u64,
+}
+
+/// Plans a thread keeps, the most recently used: the bundled suites' windows come in fewer
+/// shapes. A plan of 400 rows holds about 60 kB.
+const PLANS_KEPT: usize = 8;
+
+thread_local! {
+    static PLANS: RefCell<Vec<Rc<Plan>>> = const { RefCell::new(Vec::new()) };
+}
+
+/// The thread's plan of this shape, new (and kept, the least recently used one dropped) if none is.
+fn plan_for(key: PlanKey) -> Rc<Plan> {
+    PLANS.with_borrow_mut(|plans| {
+        let plan = if let Some(i) = plans.iter().position(|p| p.key == key) {
+            plans.remove(i)
+        } else {
+            if plans.len() == PLANS_KEPT {
+                plans.remove(0);
+            }
+            Rc::new(Plan { key, grid: OnceCell::new(), rival: OnceCell::new() })
+        };
+        plans.push(Rc::clone(&plan));
+        plan
+    })
+}
+
 /// Whether the mode's reduction of the background-only residual is significant: an F-test with
 /// the mode's 4 parameters at [`SIGNIFICANCE`]; also the share of that residual it explains.
 fn significant(s: &Series, degree: usize, rss_mode: f64, floor: f64) -> (bool, f64) {
@@ -975,10 +1123,19 @@ pub fn dominant_mode(t: &[f64], y: &[f64], a: f64, b: f64, background: Backgroun
         return Err(NoMode::NoFit);
     }
     let s = Series::new(x, dt, background.degree());
+    let bits = f64::to_bits;
+    let plan = plan_for(PlanKey {
+        n,
+        powers: s.powers,
+        dt: bits(dt),
+        omega_lo: bits(omega_lo),
+        omega_hi: bits(omega_hi),
+        span: bits(fitted_span),
+    });
     // The background's degree: from a straight line up to the background's highest, each term
     // kept only when it explains the signal [`TERM_RATIO`] times better (a curving ramp needs its
     // quadratic; a large swing's slow drift in frequency must not be bent into one).
-    let grid = sinusoid_grid(&s, background.degree(), omega_lo, omega_hi);
+    let grid = sinusoid_grid(&s, &plan, background.degree(), omega_lo, omega_hi);
     let mut chosen: Option<(usize, [f64; 2], f64, [f64; 2])> = None;
     for (degree, &start) in (1..=background.degree()).zip(&grid) {
         let Some((p, rss, coefficients)) = fit_sinusoid(&s, degree, start) else { continue };
@@ -1015,7 +1172,7 @@ pub fn dominant_mode(t: &[f64], y: &[f64], a: f64, b: f64, background: Backgroun
     }
     // A floor for exact fits: rounding of the normalised signal.
     let floor = 1e-24 * n as f64;
-    let ratio = (aperiodic_rss(&s, degree, fitted_span) + floor) / (rss_mode + floor);
+    let ratio = (aperiodic_rss(&s, &plan, degree, fitted_span) + floor) / (rss_mode + floor);
     if ratio < APERIODIC_RATIO {
         return Err(NoMode::Aperiodic { damped_hz, ratio });
     }
@@ -1064,6 +1221,43 @@ mod tests {
                 assert!((m.amplitude - 60.0).abs() < 1e-3, "{fs}/s {name}: {m:?}");
             }
         }
+    }
+
+    /// A fit's numbers do not depend on whether its series' plan was new: the same signals fitted
+    /// each on a fresh thread (every plan new) and on one thread after other signals of the same
+    /// shapes (every plan kept, none added), bit for bit, modes and refusals alike, on ramp and
+    /// load-step bases, sampled at 1 kHz (boxed) and 50 Hz.
+    #[test]
+    fn a_kept_plan_gives_the_numbers_of_a_new_one() {
+        type Signal = (Vec<f64>, Vec<f64>, Background);
+        fn signals(scale: f64) -> Vec<Signal> {
+            let mut all = Vec::new();
+            for fs in [1000.0, 50.0] {
+                for bg in [Background::Ramp, Background::LoadStep] {
+                    let (t, y, _) = mode_on(&|x: f64| scale * (126.0 + 30.0 * x + 9.0 * x * x), fs);
+                    let wobble: Vec<f64> = t.iter().zip(&y).map(|(&x, v)| v + scale * (37.0 * x).sin()).collect();
+                    let over: Vec<f64> = t.iter().map(|&x| scale * 50.0 * (1.0 - 1.5 * (-3.0 * x).exp())).collect();
+                    all.extend([(t.clone(), y, bg), (t.clone(), wobble, bg), (t, over, bg)]);
+                }
+            }
+            all
+        }
+        let fit = |(t, y, bg): &Signal| format!("{:?}", dominant_mode(t, y, 0.0, 1.0, *bg, 0.0));
+        let fresh: Vec<String> =
+            signals(1.0).into_iter().map(|sig| std::thread::spawn(move || fit(&sig)).join().unwrap()).collect();
+        let (kept, plans) = std::thread::spawn(move || {
+            for sig in &signals(0.37) {
+                drop(fit(sig));
+            }
+            let before = PLANS.with_borrow(Vec::len);
+            let kept: Vec<String> = signals(1.0).iter().map(fit).collect();
+            (kept, [before, PLANS.with_borrow(Vec::len)])
+        })
+        .join()
+        .unwrap();
+        assert_eq!(kept, fresh);
+        assert!(plans[0] >= 2 && plans[0] == plans[1], "plans kept before and after: {plans:?}");
+        assert!(fresh.iter().any(|r| r.starts_with("Ok")) && fresh.iter().any(|r| r.starts_with("Err")), "{fresh:?}");
     }
 
     #[test]
@@ -1175,8 +1369,8 @@ mod tests {
             let mut cols = Columns::default();
             let mut compared = 0;
             for (sigma, omega) in [(0.5, 3.0), (4.0, 25.0), (0.05, 1.0), (1.3, 7.1), (9.0, 62.0)] {
-                let one =
-                    if max_degree == 2 { grid_sums::<3>(&s, sigma, omega) } else { grid_sums::<4>(&s, sigma, omega) };
+                let walk = Walk::new(dt, sigma, omega);
+                let (one, _) = if max_degree == 2 { grid_sums::<3>(&s, &walk) } else { grid_sums::<4>(&s, &walk) };
                 cols.sinusoid(n, dt, sigma, omega);
                 let two = Sums::of(&s, &cols.c, &cols.d);
                 let Some(one) = one.sums() else {
@@ -1263,12 +1457,19 @@ mod tests {
             let s = Series::new(x, 0.01 + 0.02 * uniform(), max_degree);
             for _ in 0..20 {
                 let (sigma, omega) = (10.0 * uniform() - 1.0, 60.0 * uniform());
-                let (fast, slow) = if max_degree == 2 {
-                    (grid_sums::<3>(&s, sigma, omega), scalar::<3>(&s, sigma, omega))
+                let walk = Walk::new(s.dt, sigma, omega);
+                let ((fast, last), slow) = if max_degree == 2 {
+                    (grid_sums::<3>(&s, &walk), scalar::<3>(&s, sigma, omega))
                 } else {
-                    (grid_sums::<4>(&s, sigma, omega), scalar::<4>(&s, sigma, omega))
+                    (grid_sums::<4>(&s, &walk), scalar::<4>(&s, sigma, omega))
                 };
                 assert_eq!(bits(&fast), bits(&slow), "n {n}, degree {max_degree}, ({sigma}, {omega})");
+                // A plan's candidate, its signal's products walked alone: the same sums.
+                let c = GridCandidate { p: [sigma, omega], walk, last, sums: None };
+                let partial =
+                    Sums { qc: fast.qc, qd: fast.qd, cc: fast.cc, cd: fast.cd, dd: fast.dd, cx: 0.0, dx: 0.0 };
+                let again = signal_sums(&s, &c, partial);
+                assert_eq!([again.cx, again.dx].map(f64::to_bits), [fast.cx, fast.dx].map(f64::to_bits));
                 compared += 1;
             }
         }
