@@ -54,19 +54,23 @@ impl fmt::Display for TraceError {
 
 impl std::error::Error for TraceError {}
 
-/// Whether every value is finite: v·0 is ±0 for a finite v and NaN otherwise, summed in eight
-/// independent lanes (no branch, no chain from one value to the next: the loop vectorises, lane
-/// i taking the values at i mod 8). The row of a failure is searched for only then.
+/// Whether every value is finite. A sum with a NaN or an infinity among its terms is never
+/// finite (inf + x is inf or NaN, NaN + x is NaN), and a sum of finite values is finite unless it
+/// overflows: so a finite sum proves every value finite, and only a sum that is not (a value that
+/// is not finite, or an overflow) has the values looked at one by one. The sum runs in eight
+/// independent lanes (no branch, no chain from one value to the next: the loop vectorises, lane i
+/// taking the values at i mod 8), one addition a value: the former sum of v·0, exact without
+/// the second look, cost a multiplication a value more (≈ 0.5 instruction a value).
 fn all_finite(values: &[f64]) -> bool {
     let mut lanes = [0.0_f64; 8];
     let chunks = values.chunks_exact(8);
-    let tail = chunks.remainder().iter().fold(0.0, |a, v| a + v * 0.0);
+    let tail = chunks.remainder().iter().sum::<f64>();
     for c in chunks {
         for (lane, v) in lanes.iter_mut().zip(c) {
-            *lane += v * 0.0;
+            *lane += v;
         }
     }
-    lanes.iter().sum::<f64>() + tail == 0.0
+    (lanes.iter().sum::<f64>() + tail).is_finite() || values.iter().all(|v| v.is_finite())
 }
 
 fn check_channel(name: &str, values: &[f64], n: usize) -> Result<(), TraceError> {
@@ -250,6 +254,51 @@ mod tests {
             }
         }
         assert!(all_finite(&[]));
+    }
+
+    /// The check as it was (the sum of v·0 in eight lanes is ±0 exactly when every value is
+    /// finite), the reference of the sum that replaced it.
+    fn all_finite_by_zero_products(values: &[f64]) -> bool {
+        let mut lanes = [0.0_f64; 8];
+        let chunks = values.chunks_exact(8);
+        let tail = chunks.remainder().iter().fold(0.0, |a, v| a + v * 0.0);
+        for c in chunks {
+            for (lane, v) in lanes.iter_mut().zip(c) {
+                *lane += v * 0.0;
+            }
+        }
+        lanes.iter().sum::<f64>() + tail == 0.0
+    }
+
+    /// The plain sum gives the old check's answer on random columns of every length up to 70,
+    /// of ordinary values, of huge ones whose sum overflows (the case it looks at again), and
+    /// with a NaN or an infinity (or two of opposite signs) anywhere.
+    #[test]
+    fn the_summed_finiteness_check_answers_as_the_zero_products_did() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for n in 0..70 {
+            for scale in [1.0, 1e300, f64::MAX] {
+                for _ in 0..20 {
+                    let mut v: Vec<f64> =
+                        (0..n).map(|_| (f64::from((next() % 2001) as u32) - 1000.0) / 1000.0 * scale).collect();
+                    if n > 0 && next() % 2 == 0 {
+                        let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][(next() % 3) as usize];
+                        v[(next() % n as u64) as usize] = bad;
+                        if next() % 2 == 0 {
+                            v[(next() % n as u64) as usize] = -bad;
+                        }
+                    }
+                    assert_eq!(all_finite(&v), all_finite_by_zero_products(&v), "{v:?}");
+                    assert_eq!(all_finite(&v), v.iter().all(|x| x.is_finite()), "{v:?}");
+                }
+            }
+        }
     }
 
     #[test]
