@@ -24,9 +24,49 @@ pub struct FrequencyProfile {
     held_nu: f64,
     /// Index of the segment of the last lookup (`times_s[i] <= t < times_s[i + 1]`).
     cursor: Cell<usize>,
+    /// The segment at the cursor, its operands ready (see [`Segment`]).
+    segment: Cell<Segment>,
     /// The last (t, ν_g) asked for: the post-step hook and the next step's first stage ask for
     /// the time the step's last evaluation asked for.
     last: Cell<(f64, f64)>,
+}
+
+/// A segment between two points, `(t0, Δf0)` and `(t1, Δf1)`, with the differences
+/// `interpolate`'s line between samples takes of them: a lookup strictly inside it is
+/// `Δf0 + (t − t0)/dt · dΔf`, those very operations on those very operands, without the cursor's
+/// walk and the slice reads and bounds checks of `interpolate_from` (40 instructions a lookup on
+/// the 10-s fixed-speed case, nearly all of them spent finding again the segment of the last).
+#[derive(Debug, Clone, Copy)]
+struct Segment {
+    t0: f64,
+    t1: f64,
+    dt: f64,
+    d0: f64,
+    dd: f64,
+}
+
+impl Segment {
+    /// Holds no time: NaN bounds no `t` lies strictly between.
+    const NONE: Self = Self { t0: f64::NAN, t1: f64::NAN, dt: f64::NAN, d0: f64::NAN, dd: f64::NAN };
+
+    /// The segment from point `i` to point `i + 1`; [`Segment::NONE`] when there is no such
+    /// segment.
+    fn at(times_s: &[f64], deviation_hz: &[f64], i: usize) -> Self {
+        match (times_s.get(i..i + 2), deviation_hz.get(i..i + 2)) {
+            (Some(&[t0, t1]), Some(&[d0, d1])) => Self { t0, t1, dt: t1 - t0, d0, dd: d1 - d0 },
+            _ => Self::NONE,
+        }
+    }
+
+    /// The deviation at `t` when `t` lies strictly between the segment's points (where the
+    /// segment is the one `interpolate` takes: its last point at or before `t` is `t0`, and
+    /// `t` is inside the record), `None` otherwise. Strictly: at a point itself `interpolate`
+    /// may answer otherwise (the first point's value, clamped, not `Δf0 + 0·dΔf`, which is +0
+    /// for a Δf0 of −0).
+    #[inline]
+    fn inside(&self, t: f64) -> Option<f64> {
+        (self.t0 < t && t < self.t1).then(|| self.d0 + (t - self.t0) / self.dt * self.dd)
+    }
 }
 
 /// Two profiles are equal when their points and nominal frequency are; the cursor and the last
@@ -49,6 +89,7 @@ impl FrequencyProfile {
             held,
             held_nu: 1.0 + held.1 / nominal_hz,
             cursor: Cell::new(0),
+            segment: Cell::new(Segment::NONE),
             last: Cell::new((f64::NAN, f64::NAN)),
         }
     }
@@ -62,9 +103,15 @@ impl FrequencyProfile {
         if t >= t_end {
             return d_end;
         }
+        // Inside the last lookup's segment (all but the first lookup of each segment): the
+        // line from its operands, kept.
+        if let Some(d) = self.segment.get().inside(t) {
+            return d;
+        }
         let mut i = self.cursor.get();
         let d = interpolate_from(&self.times_s, &self.deviation_hz, t, &mut i);
         self.cursor.set(i);
+        self.segment.set(Segment::at(&self.times_s, &self.deviation_hz, i));
         d
     }
 
@@ -98,6 +145,7 @@ impl FrequencyProfile {
 mod tests {
     use super::FrequencyProfile;
     use inertia_metrics::numeric::interpolate;
+    use inertia_metrics::numeric::interpolate_from;
 
     /// The cursor finds the same segment as a search, whichever way and however far `t` moves,
     /// so the deviation is the interpolation's to the bit.
@@ -117,5 +165,50 @@ mod tests {
         }
         assert_eq!(g.nu_g(ts[10]), 1.0 + ys[10] / 60.0);
         assert_eq!(FrequencyProfile::new(&[], 50.0).deviation_hz(1.0).is_nan(), interpolate(&[], &[], 1.0).is_nan());
+    }
+
+    /// The kept segment gives the deviation the cursor's lookup alone gave (the code it
+    /// replaced), bit for bit: on random profiles with repeated values and signed zeros, probed
+    /// at random, at the points themselves, just beside them and backwards, in time order as
+    /// the integrator asks and shuffled.
+    #[test]
+    fn the_kept_segment_gives_the_cursor_lookup_bit_for_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let values = [0.0, -0.0, 0.5, -2.0, 1e-310, -1e-310, 3.25];
+        for n in 0..12 {
+            let mut t0 = -1.0;
+            let points: Vec<[f64; 2]> = (0..n)
+                .map(|_| {
+                    t0 += 1e-3 + (next() % 1000) as f64 * 1e-3;
+                    [t0, values[(next() % values.len() as u64) as usize]]
+                })
+                .collect();
+            let (ts, ys): (Vec<f64>, Vec<f64>) = points.iter().map(|p| (p[0], p[1])).unzip();
+            let mut probes: Vec<f64> = (0..3000).map(|k| f64::from(k) * 4.1e-3 - 2.0).collect();
+            for &p in &ts {
+                probes.extend([p, p - 1e-9, p + 1e-9]);
+            }
+            probes.sort_by(f64::total_cmp);
+            let mut shuffled = probes.clone();
+            for i in (1..shuffled.len()).rev() {
+                shuffled.swap(i, (next() % (i as u64 + 1)) as usize);
+            }
+            for order in [&probes, &shuffled] {
+                let g = FrequencyProfile::new(&points, 50.0);
+                let mut cursor = 0;
+                for &t in order {
+                    // The replaced lookup: the hold, then the cursor's interpolation.
+                    let before =
+                        if n > 0 && t >= ts[n - 1] { ys[n - 1] } else { interpolate_from(&ts, &ys, t, &mut cursor) };
+                    assert_eq!(g.deviation_hz(t).to_bits(), before.to_bits(), "t = {t}, {points:?}");
+                }
+            }
+        }
     }
 }
