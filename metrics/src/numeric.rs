@@ -247,7 +247,7 @@ pub fn fit_interpolant(t: &[f64], y: &[f64], a: f64, b: f64) -> Option<LineFit> 
 /// A step grid's steps take few distinct values (each segment's `a + (b − a)·i/n`, rounded,
 /// differs from its neighbour by the segment's step give or take a few ulps of the time: 14 to 18
 /// values on grids of 10 s at 1 ms to 105 s at 0.5 ms with breakpoints), so the steps are first
-/// counted ([`counted_step_keys`]: one pass, no vector of keys; 15 instructions a step on the
+/// counted ([`counted_step_keys`]: one pass, no vector of keys; 11 instructions a step on the
 /// 10-s case, against 22 for the selection and 4.5 to collect its keys) and the median is the key
 /// at its rank in their sorted table. Steps of more than [`COUNTED_STEPS`] values (a recording's
 /// jitter) are selected as before, after a pass that stops at the first value too many. Either
@@ -278,50 +278,93 @@ const STEP_SLOTS: usize = 2 * COUNTED_STEPS;
 /// The steps' [`total_order_key`]s with the number of steps of each, in key order, when there
 /// are at most [`COUNTED_STEPS`] distinct ones; `None` (at the first step beyond them) otherwise.
 /// The steps are counted by their bits (one key per value as well, turned into
-/// [`total_order_key`]s once counted) in an open-addressing table: a step's slot is the
-/// Fibonacci hash of its bits ([`step_slot`]), and a slot taken by another step sends it on to
-/// the next one.
+/// [`total_order_key`]s once counted) in a [`StepCounts`] table, two steps a pass: the pair of
+/// `t[2i + 1] − t[2i]` and `t[2i + 2] − t[2i + 1]` shares the loop's test and index and its
+/// middle sample's read, and the last step of an odd count is counted alone. With the count's
+/// one increment in memory ([`StepCounts`]), 22 instructions a pair where a step a pass took 15
+/// a step (153 k → 114 k on the 10-s case's 10 000 steps).
+fn counted_step_keys(t: &[f64]) -> Option<Vec<(i64, usize)>> {
+    let mut table = StepCounts::new();
+    // Each sample read twice, as `now` and as `before`: fewer instructions than one read kept.
+    let (now, before) = (t.get(1..).unwrap_or_default(), t);
+    for (n, b) in now.chunks_exact(2).zip(before.chunks_exact(2)) {
+        if !(table.count((n[0] - b[0]).to_bits()) && table.count((n[1] - b[1]).to_bits())) {
+            return None;
+        }
+    }
+    if let [.., b, n] = t {
+        if t.len() % 2 == 0 && !table.count((n - b).to_bits()) {
+            return None;
+        }
+    }
+    Some(table.into_keys())
+}
+
+/// The counting table of [`counted_step_keys`]: open addressing, a step's slot the Fibonacci
+/// hash of its bits ([`step_slot`]), a slot taken by another step sending it on to the next one.
 ///
 /// Nearly every step finds its own bits in its own slot, and that test alone counts it: a free
 /// slot holds bits that belong in another slot (0, whose slot is 0, and 1 in slot 0), so it never
 /// matches a step whose slot it is. Only a step that does not find itself there looks at the
-/// counts, which tell the free slots.
-fn counted_step_keys(t: &[f64]) -> Option<Vec<(i64, usize)>> {
-    let mut bits = FREE_SLOTS;
-    // 0: the slot is free.
-    let mut counts = [0_usize; STEP_SLOTS];
-    let mut distinct = 0;
-    // Each sample read twice, as `now` and as `before`: fewer instructions than one read kept.
-    for (now, before) in t.iter().skip(1).zip(t) {
-        let step = (now - before).to_bits();
-        let mut slot = step_slot(step);
-        if bits[slot] == step {
-            counts[slot] += 1;
-            continue;
+/// counts, which tell the free slots, out of line ([`StepCounts::count_probed`]): the hit is then
+/// the count's one increment in memory, where with the probe inline the compiler read the count
+/// before the test (the probe's first read too) and wrote it back after.
+struct StepCounts {
+    bits: [u64; STEP_SLOTS],
+    /// 0: the slot is free.
+    counts: [usize; STEP_SLOTS],
+    distinct: usize,
+}
+
+impl StepCounts {
+    fn new() -> Self {
+        Self { bits: FREE_SLOTS, counts: [0; STEP_SLOTS], distinct: 0 }
+    }
+
+    /// Counts a step's bits; false when it is one distinct value beyond [`COUNTED_STEPS`].
+    #[inline]
+    fn count(&mut self, step: u64) -> bool {
+        let slot = step_slot(step);
+        if self.bits[slot] == step {
+            self.counts[slot] += 1;
+            true
+        } else {
+            self.count_probed(step, slot)
         }
+    }
+
+    /// [`StepCounts::count`] of a step not in its own slot: on along the slots to its own or to
+    /// a free one.
+    #[cold]
+    #[inline(never)]
+    fn count_probed(&mut self, step: u64, mut slot: usize) -> bool {
         loop {
-            if counts[slot] == 0 {
-                if distinct == COUNTED_STEPS {
-                    return None;
+            if self.counts[slot] == 0 {
+                if self.distinct == COUNTED_STEPS {
+                    return false;
                 }
-                distinct += 1;
-                bits[slot] = step;
-                counts[slot] = 1;
-                break;
+                self.distinct += 1;
+                self.bits[slot] = step;
+                self.counts[slot] = 1;
+                return true;
             }
-            if bits[slot] == step {
-                counts[slot] += 1;
-                break;
+            if self.bits[slot] == step {
+                self.counts[slot] += 1;
+                return true;
             }
             slot = (slot + 1) % STEP_SLOTS;
         }
     }
-    let mut counted: Vec<(i64, usize)> = (bits.into_iter().zip(counts))
-        .filter(|&(_, c)| c > 0)
-        .map(|(b, c)| (total_order_key(f64::from_bits(b)), c))
-        .collect();
-    counted.sort_unstable();
-    Some(counted)
+
+    /// The counted steps' [`total_order_key`]s with their counts, in key order.
+    fn into_keys(self) -> Vec<(i64, usize)> {
+        let mut counted: Vec<(i64, usize)> = (self.bits.into_iter().zip(self.counts))
+            .filter(|&(_, c)| c > 0)
+            .map(|(b, c)| (total_order_key(f64::from_bits(b)), c))
+            .collect();
+        counted.sort_unstable();
+        counted
+    }
 }
 
 /// The bits of the free slots of [`counted_step_keys`]'s table: bits whose own slot is another
@@ -524,6 +567,85 @@ mod tests {
         }
         assert_eq!(median_step(&grid).to_bits(), reference(&grid).to_bits());
         assert_eq!(median_step(&[1.0]), 0.0);
+    }
+
+    /// [`counted_step_keys`] as it was, a step at a time with the probe inline: the reference
+    /// of the table counted two steps a pass.
+    fn counted_step_keys_one_at_a_time(t: &[f64]) -> Option<Vec<(i64, usize)>> {
+        let mut bits = FREE_SLOTS;
+        let mut counts = [0_usize; STEP_SLOTS];
+        let mut distinct = 0;
+        for (now, before) in t.iter().skip(1).zip(t) {
+            let step = (now - before).to_bits();
+            let mut slot = step_slot(step);
+            if bits[slot] == step {
+                counts[slot] += 1;
+                continue;
+            }
+            loop {
+                if counts[slot] == 0 {
+                    if distinct == COUNTED_STEPS {
+                        return None;
+                    }
+                    distinct += 1;
+                    bits[slot] = step;
+                    counts[slot] = 1;
+                    break;
+                }
+                if bits[slot] == step {
+                    counts[slot] += 1;
+                    break;
+                }
+                slot = (slot + 1) % STEP_SLOTS;
+            }
+        }
+        let mut counted: Vec<(i64, usize)> = (bits.into_iter().zip(counts))
+            .filter(|&(_, c)| c > 0)
+            .map(|(b, c)| (total_order_key(f64::from_bits(b)), c))
+            .collect();
+        counted.sort_unstable();
+        Some(counted)
+    }
+
+    /// Counted two steps a pass, the table is the one counted a step at a time (the same keys,
+    /// counts and giving up), and so is the median: at every length to 80 (odd and even counts
+    /// of steps), of few distinct steps (counted) and of many (given up), with NaNs of both
+    /// signs, infinities, zeros of both signs and subnormals among the steps.
+    #[test]
+    fn the_steps_counted_in_pairs_are_the_steps_counted_one_at_a_time() {
+        let mut seed = 0x853c_49e6_748f_ea9b_u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let specials = [0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN, 5e-324, -5e-324, 1e-310];
+        for len in 0..80 {
+            for kinds in [1, 3, 17, 32, 33, 1000] {
+                for _ in 0..10 {
+                    let mut t = vec![0.0];
+                    while t.len() < len {
+                        let r = next();
+                        let step = if r % 7 == 0 {
+                            specials[(r >> 8) as usize % specials.len()]
+                        } else {
+                            1e-3 + f64::from((r >> 16) as u32 % kinds) * 1e-18
+                        };
+                        let last = t[t.len() - 1];
+                        // A time of the specials themselves now and then: NaN and infinite steps
+                        // from the samples too.
+                        t.push(if r % 11 == 0 { specials[(r >> 20) as usize % specials.len()] } else { last + step });
+                    }
+                    t.truncate(len);
+                    assert_eq!(counted_step_keys(&t), counted_step_keys_one_at_a_time(&t), "{t:?}");
+                    if let (Some(old), true) = (counted_step_keys_one_at_a_time(&t), len >= 2) {
+                        let key = key_at_rank(&old, (len - 1) / 2);
+                        assert_eq!(median_step(&t).to_bits(), from_total_order_key(key).to_bits(), "{t:?}");
+                    }
+                }
+            }
+        }
     }
 
     /// The counted median (few distinct steps) is the selected one to the bit, and so is the
