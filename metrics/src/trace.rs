@@ -91,11 +91,15 @@ impl Trace {
         if n < 2 {
             return Err(TraceError::TooShort { samples: n });
         }
-        check_channel(ch::TIME_S, &time_s, n)?;
-        // Counted over the whole column (no branch: the loop vectorises); the row is searched
-        // for only then.
+        // Times that increase strictly (`t > before` at every sample, which is false next to a
+        // NaN) between finite ends are all finite: the one pass proves both (counted over the
+        // whole column, no branch: the loop vectorises), and the time column's own finiteness
+        // pass (≈ 1.2 instructions a sample) runs only when it fails, to name the error as
+        // before: a time that is not finite first, then the first that does not increase.
         let (later, earlier) = (&time_s[1..], &time_s[..n - 1]);
-        if later.iter().zip(earlier).filter(|(t, before)| t <= before).count() > 0 {
+        let increasing = later.iter().zip(earlier).filter(|(t, before)| !(t > before)).count() == 0;
+        if !(increasing && time_s[0].is_finite() && time_s[n - 1].is_finite()) {
+            check_channel(ch::TIME_S, &time_s, n)?;
             let row = 1 + later.iter().zip(earlier).position(|(t, before)| t <= before).unwrap_or_default();
             return Err(TraceError::TimeNotIncreasing { row, previous_s: time_s[row - 1], time_s: time_s[row] });
         }
@@ -297,6 +301,48 @@ mod tests {
                     assert_eq!(all_finite(&v), all_finite_by_zero_products(&v), "{v:?}");
                     assert_eq!(all_finite(&v), v.iter().all(|x| x.is_finite()), "{v:?}");
                 }
+            }
+        }
+    }
+
+    /// The time column's checks as they were: its finiteness, then the first time that does
+    /// not increase.
+    fn time_checked_as_before(t: &[f64]) -> Result<(), TraceError> {
+        check_channel(ch::TIME_S, t, t.len())?;
+        let (later, earlier) = (&t[1..], &t[..t.len() - 1]);
+        if let Some(i) = later.iter().zip(earlier).position(|(t, before)| t <= before) {
+            return Err(TraceError::TimeNotIncreasing { row: i + 1, previous_s: t[i], time_s: t[i + 1] });
+        }
+        Ok(())
+    }
+
+    /// A time column is accepted or refused with the same error as by the checks it replaced:
+    /// on increasing columns of every length to 40 with NaNs, infinities, zeros of both signs,
+    /// extremes and repeated or earlier times put anywhere (the ends included), one to three of
+    /// them.
+    #[test]
+    fn the_time_column_is_judged_as_before() {
+        let mut state = 0x4f6c_dd1d_2545_f491_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let specials = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0, f64::MAX, f64::MIN, 5e-324];
+        for n in 2..40_usize {
+            for round in 0..300 {
+                let mut t: Vec<f64> = (0..n).map(|i| i as f64 * 0.5 - 3.0).collect();
+                for _ in 0..(round % 4) {
+                    let (i, r) = ((next() % n as u64) as usize, next());
+                    t[i] = if r % 2 == 0 {
+                        specials[(r >> 8) as usize % specials.len()]
+                    } else {
+                        t[(r >> 8) as usize % n]
+                    };
+                }
+                let now = Trace::new(t.clone(), vec![50.0; n], vec![0.0; n]).map(|_| ());
+                assert_eq!(now, time_checked_as_before(&t), "{t:?}");
             }
         }
     }
