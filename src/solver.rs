@@ -471,12 +471,15 @@ impl ColumnRecorder {
         Self { width, block: vec![0.0; ROWS_PER_BLOCK * width], first: 0, columns }
     }
 
-    /// Moves the first `rows` rows of the block into the columns, two columns a pass over the
-    /// rows: both grown first, each row's two values are read together and written in place (a
-    /// third of the instructions of a column at a time). With an odd width the last pass takes
-    /// three columns, so that no column has a pass of its own (one value a row costs most of
-    /// what three do). Out of line, so that [`Recorder::row`] is small enough to be inlined into
-    /// the integrator's step.
+    /// Moves the first `rows` rows of the block into the columns, four columns a pass over the
+    /// rows: all grown first, each row's four values are read together and written in place.
+    /// A pass costs its loop's test and pointers every row whatever its width, so wider passes
+    /// share them (a column alone costs most of what three do); four rather than two saved only
+    /// 2 k instructions of the 10-s fixed-speed case's 256 k (its 7 columns: 4 + 3 where they were
+    /// 2 + 2 + 3), 23 k on the 10-s two-unit station's. The passes end on two or three columns,
+    /// never one: five left take three, then two.
+    /// Out of line, so that [`Recorder::row`] is small enough to be inlined into the
+    /// integrator's step.
     #[inline(never)]
     fn flush(&mut self, rows: usize) {
         let w = self.width;
@@ -484,9 +487,19 @@ impl ColumnRecorder {
         let mut j = 0;
         let mut cols = &mut self.columns[..];
         while !cols.is_empty() {
-            let take = if cols.len() == 3 { 3 } else { cols.len().min(2) };
+            let take = if cols.len() == 5 { 3 } else { cols.len().min(4) };
             let (now, rest) = cols.split_at_mut(take);
             match now {
+                [a, b, c, d] => {
+                    let at = a.len();
+                    for col in [&mut *a, &mut *b, &mut *c, &mut *d] {
+                        col.resize(at + rows, 0.0);
+                    }
+                    let cells = a[at..].iter_mut().zip(&mut b[at..]).zip(&mut c[at..]).zip(&mut d[at..]);
+                    for ((((a, b), c), d), r) in cells.zip(block.chunks_exact(w)) {
+                        (*a, *b, *c, *d) = (r[j], r[j + 1], r[j + 2], r[j + 3]);
+                    }
+                }
                 [a, b, c] => {
                     let at = a.len();
                     for col in [&mut *a, &mut *b, &mut *c] {
@@ -506,7 +519,7 @@ impl ColumnRecorder {
                     }
                 }
                 [a] => a.extend(block.chunks_exact(w).map(|r| r[j])),
-                _ => unreachable!("passes of one to three columns"),
+                _ => unreachable!("passes of one to four columns"),
             }
             j += take;
             cols = rest;
@@ -693,6 +706,27 @@ fn steps<B: Buffer, D: Dynamics + ?Sized, R: Recorder + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The recorder's columns are its rows transposed, as a column at a time gave them (the
+    /// passes of two and three columns they replaced too): at every width to 13 (passes of four,
+    /// three and two, and the one column alone), over whole blocks and a last one cut short.
+    #[test]
+    fn the_recorder_transposes_its_rows_at_every_width() {
+        for width in 1..=13 {
+            for n in [1, 7, ROWS_PER_BLOCK, ROWS_PER_BLOCK + 1, 3 * ROWS_PER_BLOCK - 5] {
+                let value = |k: usize, c: usize| (k * 100 + c) as f64 + 0.25;
+                let mut rec = ColumnRecorder::new(vec![Vec::new(); width]);
+                for k in 0..n {
+                    for (c, v) in rec.row(k).iter_mut().enumerate() {
+                        *v = value(k, c);
+                    }
+                }
+                let columns = rec.finish(n - 1);
+                let expected: Vec<Vec<f64>> = (0..width).map(|c| (0..n).map(|k| value(k, c)).collect()).collect();
+                assert_eq!(columns, expected, "{width} columns, {n} rows");
+            }
+        }
+    }
 
     struct Decay;
     impl Dynamics for Decay {
