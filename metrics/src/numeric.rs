@@ -278,22 +278,26 @@ const STEP_SLOTS: usize = 2 * COUNTED_STEPS;
 /// The steps' [`total_order_key`]s with the number of steps of each, in key order, when there
 /// are at most [`COUNTED_STEPS`] distinct ones; `None` (at the first step beyond them) otherwise.
 /// The steps are counted by their bits (one key per value as well, turned into
-/// [`total_order_key`]s once counted) in a [`StepCounts`] table, two steps a pass: the pair of
-/// `t[2i + 1] − t[2i]` and `t[2i + 2] − t[2i + 1]` shares the loop's test and index and its
-/// middle sample's read, and the last step of an odd count is counted alone. With the count's
-/// one increment in memory ([`StepCounts`]), 22 instructions a pair where a step a pass took 15
-/// a step (153 k → 114 k on the 10-s case's 10 000 steps).
+/// [`total_order_key`]s once counted) in a [`StepCounts`] table, four steps a pass: the four
+/// share the loop's test and index, and the steps left over (fewer than four) are counted one
+/// at a time. With the count's one increment in memory ([`StepCounts`]), 153 k instructions →
+/// 114 k on the 10-s case's 10 000 steps two a pass, 109 k four a pass.
 fn counted_step_keys(t: &[f64]) -> Option<Vec<(i64, usize)>> {
     let mut table = StepCounts::new();
     // Each sample read twice, as `now` and as `before`: fewer instructions than one read kept.
     let (now, before) = (t.get(1..).unwrap_or_default(), t);
-    for (n, b) in now.chunks_exact(2).zip(before.chunks_exact(2)) {
-        if !(table.count((n[0] - b[0]).to_bits()) && table.count((n[1] - b[1]).to_bits())) {
+    for (n, b) in now.chunks_exact(4).zip(before.chunks_exact(4)) {
+        if !(table.count((n[0] - b[0]).to_bits())
+            && table.count((n[1] - b[1]).to_bits())
+            && table.count((n[2] - b[2]).to_bits())
+            && table.count((n[3] - b[3]).to_bits()))
+        {
             return None;
         }
     }
-    if let [.., b, n] = t {
-        if t.len() % 2 == 0 && !table.count((n - b).to_bits()) {
+    let done = now.len() / 4 * 4;
+    for (n, b) in now[done..].iter().zip(&before[done..]) {
+        if !table.count((n - b).to_bits()) {
             return None;
         }
     }
@@ -570,7 +574,7 @@ mod tests {
     }
 
     /// [`counted_step_keys`] as it was, a step at a time with the probe inline: the reference
-    /// of the table counted two steps a pass.
+    /// of the table counted several steps a pass.
     fn counted_step_keys_one_at_a_time(t: &[f64]) -> Option<Vec<(i64, usize)>> {
         let mut bits = FREE_SLOTS;
         let mut counts = [0_usize; STEP_SLOTS];
@@ -607,12 +611,12 @@ mod tests {
         Some(counted)
     }
 
-    /// Counted two steps a pass, the table is the one counted a step at a time (the same keys,
-    /// counts and giving up), and so is the median: at every length to 80 (odd and even counts
-    /// of steps), of few distinct steps (counted) and of many (given up), with NaNs of both
+    /// Counted four steps a pass, the table is the one counted a step at a time (the same keys,
+    /// counts and giving up), and so is the median: at every length to 80 (every count of steps
+    /// left over), of few distinct steps (counted) and of many (given up), with NaNs of both
     /// signs, infinities, zeros of both signs and subnormals among the steps.
     #[test]
-    fn the_steps_counted_in_pairs_are_the_steps_counted_one_at_a_time() {
+    fn the_steps_counted_four_a_pass_are_the_steps_counted_one_at_a_time() {
         let mut seed = 0x853c_49e6_748f_ea9b_u64;
         let mut next = move || {
             seed ^= seed << 13;
