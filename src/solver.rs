@@ -464,9 +464,10 @@ pub struct ColumnRecorder {
 }
 
 impl ColumnRecorder {
-    /// A recorder into `columns`, one per value of a row, each empty (with the capacity of an
-    /// earlier run's buffer, or none): they grow as blocks are moved in.
+    /// A recorder into `columns`, one per value of a row, each empty and with room for every
+    /// grid point (so that no step allocates): they grow as blocks are moved in.
     pub fn new(columns: Vec<Vec<f64>>) -> Self {
+        debug_assert!(columns.iter().all(Vec::is_empty), "a recorder's columns start empty");
         let width = columns.len();
         Self { width, block: vec![0.0; ROWS_PER_BLOCK * width], first: 0, columns }
     }

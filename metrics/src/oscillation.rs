@@ -648,6 +648,7 @@ fn minimise(
 /// larger body, it once took 60 % more instructions, spilling registers).
 #[inline(never)]
 fn sinusoid_grid(s: &Series, plan: &Plan, max_degree: usize, omega_lo: f64, omega_hi: f64) -> Vec<([f64; 2], f64)> {
+    debug_assert!(plan.fits(s) && plan.key.omega_lo == omega_lo.to_bits() && plan.key.omega_hi == omega_hi.to_bits());
     let mut best = vec![([0.0, omega_lo], f64::INFINITY); max_degree];
     let mut cols = Columns::default();
     let mut rank = |p: [f64; 2], sums: Option<Sums>| {
@@ -680,7 +681,8 @@ fn sinusoid_grid(s: &Series, plan: &Plan, max_degree: usize, omega_lo: f64, omeg
         }
     }
     // Set once: nothing else searches with this plan between the `get` above and here.
-    let _ = plan.grid.set(learned);
+    let set = plan.grid.set(learned);
+    debug_assert!(set.is_ok(), "a plan's grid is learned once");
     best
 }
 
@@ -1005,6 +1007,7 @@ impl RivalPlan {
 /// thread ([`RivalPlan`]): a pair costs no pass over the rows, and a rate one, its part's product
 /// with the signal.
 fn aperiodic_rss(s: &Series, plan: &Plan, degree: usize, span: f64) -> f64 {
+    debug_assert!(plan.fits(s) && plan.key.span == span.to_bits());
     let RivalPlan { rates, on_basis, parts, gram } = plan.rival.get_or_init(|| RivalPlan::new(s, span));
     let (n, dt) = (s.len(), s.dt);
     let with_x: Vec<f64> = parts.iter().map(|e| dot(e, &s.x)).collect();
@@ -1056,6 +1059,13 @@ struct Plan {
     rival: OnceCell<RivalPlan>,
 }
 
+impl Plan {
+    /// Whether the plan is of this series' length, step and basis.
+    fn fits(&self, s: &Series) -> bool {
+        (self.key.n, self.key.powers, self.key.dt) == (s.len(), s.powers, s.dt.to_bits())
+    }
+}
+
 /// A series' shape: everything a [`Plan`] is computed from (the floats by their bits).
 #[derive(Clone, Copy, PartialEq, Eq)]
 struct PlanKey {
@@ -1067,8 +1077,9 @@ struct PlanKey {
     span: u64,
 }
 
-/// Plans a thread keeps, the most recently used: the bundled suites' windows come in fewer
-/// shapes. A plan of 400 rows holds about 60 kB.
+/// Plans a thread keeps, the most recently used: the bundled suites' windows come in at most 5
+/// shapes a thread. A plan of 400 rows holds about 60 kB, so a thread keeps at most 0.5 MB for
+/// the life of the process (the bundled suite's peak memory, 30 MB, runs on 2 threads).
 const PLANS_KEPT: usize = 8;
 
 thread_local! {
@@ -1258,6 +1269,69 @@ mod tests {
         assert_eq!(kept, fresh);
         assert!(plans[0] >= 2 && plans[0] == plans[1], "plans kept before and after: {plans:?}");
         assert!(fresh.iter().any(|r| r.starts_with("Ok")) && fresh.iter().any(|r| r.starts_with("Err")), "{fresh:?}");
+    }
+
+    /// A plan learned on one signal gives the grid's starts and residuals and the rival's
+    /// residual of a new plan on other signals of the same shape, bit for bit: the searches
+    /// themselves compared, not only the fit they lead to. Random signals (modes, drifts, noise)
+    /// on ramp and load-step bases, odd and even lengths.
+    #[test]
+    fn a_plan_learned_on_one_signal_serves_another_bit_for_bit() {
+        let mut state = 0x0DDB_A11C_AFE5_F00D_u64;
+        let mut uniform = move || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut random_series = |n: usize, dt: f64, max_degree: usize| {
+            let (w, z, a, b) = (2.0 + 40.0 * uniform(), 0.4 * uniform(), uniform() - 0.5, 3.0 * uniform() - 1.5);
+            let x: Vec<f64> = (0..n)
+                .map(|j| {
+                    let t = j as f64 * dt;
+                    a * (-z * w * t).exp() * (w * t).cos() + b * t * t - 0.3 * t + 0.05 * (uniform() - 0.5)
+                })
+                .collect();
+            Series::new(x, dt, max_degree)
+        };
+        let mut compared = 0;
+        for (n, dt, max_degree) in [(100, 0.01, 2), (101, 0.01, 3), (57, 0.02, 2), (400, 0.005, 3)] {
+            let span = (n - 1) as f64 * dt;
+            let (lo, hi) = (PI / span, 2.0 * PI * MAX_HZ.min(0.25 / dt));
+            let new_plan = || Plan {
+                key: PlanKey {
+                    n,
+                    powers: max_degree + 1,
+                    dt: dt.to_bits(),
+                    omega_lo: lo.to_bits(),
+                    omega_hi: hi.to_bits(),
+                    span: span.to_bits(),
+                },
+                grid: OnceCell::new(),
+                rival: OnceCell::new(),
+            };
+            let kept = new_plan();
+            let first = random_series(n, dt, max_degree);
+            sinusoid_grid(&first, &kept, max_degree, lo, hi);
+            aperiodic_rss(&first, &kept, max_degree, span);
+            assert!(kept.grid.get().is_some() && kept.rival.get().is_some());
+            for _ in 0..6 {
+                let s = random_series(n, dt, max_degree);
+                let fresh = new_plan();
+                let bits = |grid: Vec<([f64; 2], f64)>| -> Vec<u64> {
+                    grid.iter().flat_map(|(p, r)| [p[0], p[1], *r]).map(f64::to_bits).collect()
+                };
+                assert_eq!(
+                    bits(sinusoid_grid(&s, &kept, max_degree, lo, hi)),
+                    bits(sinusoid_grid(&s, &fresh, max_degree, lo, hi)),
+                    "grid, n {n}"
+                );
+                for degree in 1..=max_degree {
+                    let (a, b) = (aperiodic_rss(&s, &kept, degree, span), aperiodic_rss(&s, &fresh, degree, span));
+                    assert_eq!(a.to_bits(), b.to_bits(), "rival, n {n}, degree {degree}");
+                }
+                compared += 1;
+            }
+        }
+        assert_eq!(compared, 24);
     }
 
     #[test]

@@ -102,7 +102,8 @@ pub trait CaseModel: Dynamics {
     /// Integrates the model from `x` over `grid` into the trace's recorder by `method`: the
     /// solver's loop compiled for each model type (a default method is instantiated for every
     /// implementation), so that each step calls the model's evaluation directly, where the
-    /// compiler can inline it, not through the vtable of a `dyn CaseModel`.
+    /// compiler can inline it, not through the vtable of a `dyn CaseModel`. Not meant to be
+    /// overridden: the runner's trace is what this records.
     fn integrate_into(
         &mut self,
         x: &mut [f64],
