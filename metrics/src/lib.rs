@@ -39,3 +39,26 @@ pub use window::{
     score_window, screen, windows_from_deviation, Baseline, EnergyStore, ScoreOptions, UnitDeclaration, Window,
     WindowKind,
 };
+
+/// Seeded random sources of the tests' random inputs: the same sequence on every run.
+#[cfg(test)]
+pub(crate) mod test_random {
+    /// Marsaglia's xorshift64 (13, 7, 17) from `state` (not 0).
+    pub fn xorshift(mut state: u64) -> impl FnMut() -> u64 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        }
+    }
+
+    /// Uniform in [0, 1): the top 53 bits of a 64-bit linear congruential generator (Knuth's
+    /// MMIX constants) from `state`.
+    pub fn uniform(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+}

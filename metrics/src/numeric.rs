@@ -548,13 +548,7 @@ mod tests {
             median_in_place(&mut dt).unwrap_or(0.0)
         };
         let grid: Vec<f64> = (0..=10_000).map(|i| 10.0 * f64::from(i) / 10_000.0).collect();
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = crate::test_random::xorshift(0x2545_f491_4f6c_dd1d_u64);
         let specials = [0.0, -0.0, 1.0, -1.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN, 5e-324];
         for n in [0, 1, 2, 3, 4, 7, 64, 1001] {
             let t: Vec<f64> = (0..n)
@@ -617,13 +611,7 @@ mod tests {
     /// signs, infinities, zeros of both signs and subnormals among the steps.
     #[test]
     fn the_steps_counted_four_a_pass_are_the_steps_counted_one_at_a_time() {
-        let mut seed = 0x853c_49e6_748f_ea9b_u64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = crate::test_random::xorshift(0x853c_49e6_748f_ea9b_u64);
         let specials = [0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN, 5e-324, -5e-324, 1e-310];
         for len in 0..80 {
             for kinds in [1, 3, 17, 32, 33, 1000] {
@@ -683,13 +671,7 @@ mod tests {
             }
             t
         };
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = crate::test_random::xorshift(0x9e37_79b9_7f4a_7c15_u64);
         // Step grids as `StepGrid::new` lays them: segments of unequal lengths and steps.
         for (start, cuts, step) in [
             (0.0, &[1.0, 2.0, 3.0, 10.0][..], 1e-3),
@@ -811,11 +793,7 @@ mod tests {
             }
             sum + 0.5 * (prev_y + yb) * (b - prev_t)
         }
-        let mut state = 5_u64;
-        let mut next = || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::test_random::uniform(5_u64);
         for n in [0_usize, 1, 2, 3, 10, 57] {
             let mut t = Vec::with_capacity(n);
             let mut x = -1.0;

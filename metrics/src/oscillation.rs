@@ -1277,11 +1277,7 @@ mod tests {
     /// on ramp and load-step bases, odd and even lengths.
     #[test]
     fn a_plan_learned_on_one_signal_serves_another_bit_for_bit() {
-        let mut state = 0x0DDB_A11C_AFE5_F00D_u64;
-        let mut uniform = move || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::test_random::uniform(0x0DDB_A11C_AFE5_F00D_u64);
         let mut random_series = |n: usize, dt: f64, max_degree: usize| {
             let (w, z, a, b) = (2.0 + 40.0 * uniform(), 0.4 * uniform(), uniform() - 0.5, 3.0 * uniform() - 1.5);
             let x: Vec<f64> = (0..n)
@@ -1370,16 +1366,9 @@ mod tests {
 
     #[test]
     fn a_mode_buried_in_noise_is_not_reported_and_a_clear_one_is() {
-        let mut state = 7_u64;
-        let mut gauss = || {
-            (0..12)
-                .map(|_| {
-                    state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-                    (state >> 11) as f64 / (1u64 << 53) as f64
-                })
-                .sum::<f64>()
-                - 6.0
-        };
+        let mut uniform = crate::test_random::uniform(7_u64);
+        // Sum of 12 uniforms: close enough to a normal for a noise floor.
+        let mut gauss = || (0..12).map(|_| uniform()).sum::<f64>() - 6.0;
         let (t, clean, fd) = mode_on(&|x: f64| 126.0 + 30.0 * x, 1000.0);
         let sigma = 2.8;
         let noise: Vec<f64> = t.iter().map(|_| sigma * gauss()).collect();
@@ -1520,11 +1509,7 @@ mod tests {
             all.extend([one.cc, one.cd, one.dd, one.cx, one.dx].map(f64::to_bits));
             all
         };
-        let mut state = 0x2545_F491_4F6C_DD1D_u64;
-        let mut uniform = move || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::test_random::uniform(0x2545_F491_4F6C_DD1D_u64);
         let mut compared = 0;
         for (n, max_degree) in [(100, 2), (101, 3), (57, 2), (400, 3), (18, 3), (399, 2)] {
             let x: Vec<f64> = (0..n).map(|_| uniform() - 0.5).collect();
@@ -1569,11 +1554,7 @@ mod tests {
             all.extend([cc, cd, dd, cx, dx].map(f64::to_bits));
             all
         }
-        let mut state = 0x8BAD_F00D_1234_5678_u64;
-        let mut uniform = move || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::test_random::uniform(0x8BAD_F00D_1234_5678_u64);
         for (n, max_degree) in [(100, 2), (101, 3), (57, 2), (400, 3), (18, 3), (399, 2)] {
             let x: Vec<f64> = (0..n).map(|_| uniform() - 0.5).collect();
             let s = Series::new(x, 0.01, max_degree);
@@ -1593,11 +1574,7 @@ mod tests {
     /// times, boxes that hold no sample, and spans that run past either end of the record.
     #[test]
     fn box_means_are_mean_over() {
-        let mut state = 11_u64;
-        let mut uniform = || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::test_random::uniform(11_u64);
         let mut t = vec![0.0];
         for _ in 0..3000 {
             let step = if uniform() < 0.05 { 0.0 } else { 0.004 * uniform() };
@@ -1638,11 +1615,7 @@ mod tests {
     /// the rival, now reaching its critically damped limit, fits within a factor 2.97.
     #[test]
     fn the_fast_fit_finds_the_modes_of_the_fit_before_it() {
-        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
-        let mut uniform = move || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::test_random::uniform(0x9E37_79B9_7F4A_7C15_u64);
         let mut kinds = std::collections::BTreeSet::new();
         let mut compared = 0;
         for case in 0..90_u32 {

@@ -279,13 +279,7 @@ mod tests {
     /// with a NaN or an infinity (or two of opposite signs) anywhere.
     #[test]
     fn the_summed_finiteness_check_answers_as_the_zero_products_did() {
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = crate::test_random::xorshift(0x2545_f491_4f6c_dd1d_u64);
         for n in 0..70 {
             for scale in [1.0, 1e300, f64::MAX] {
                 for _ in 0..20 {
@@ -322,13 +316,7 @@ mod tests {
     /// them.
     #[test]
     fn the_time_column_is_judged_as_before() {
-        let mut state = 0x4f6c_dd1d_2545_f491_u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = crate::test_random::xorshift(0x4f6c_dd1d_2545_f491_u64);
         let specials = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0, f64::MAX, f64::MIN, 5e-324];
         for n in 2..40_usize {
             for round in 0..300 {

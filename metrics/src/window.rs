@@ -1051,11 +1051,7 @@ mod tests {
     /// outside the band anywhere, NaNs, and none outside at all.
     #[test]
     fn the_last_sample_outside_the_band_is_the_plain_search_s() {
-        let mut state = 11_u64;
-        let mut next = || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::test_random::uniform(11_u64);
         let (n0, band) = (375.0, 0.5);
         for len in [0_usize, 1, 7, 8, 9, 16, 17, 100] {
             for share_out in [0.0, 0.02, 0.3, 1.0] {
@@ -1206,17 +1202,9 @@ mod tests {
     /// A first-order response through a delay, with and without seeded recorder noise.
     fn noisy_response(noise_mw: f64, seed: u64) -> (Trace, f64) {
         let (delay, lag, plateau) = (0.1, 0.2, 128.0);
-        let mut state = seed;
-        let mut gauss = || {
-            // Sum of 12 uniforms (an LCG): close enough to a normal for a noise floor.
-            (0..12)
-                .map(|_| {
-                    state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-                    (state >> 11) as f64 / (1u64 << 53) as f64
-                })
-                .sum::<f64>()
-                - 6.0
-        };
+        let mut uniform = crate::test_random::uniform(seed);
+        // Sum of 12 uniforms: close enough to a normal for a noise floor.
+        let mut gauss = || (0..12).map(|_| uniform()).sum::<f64>() - 6.0;
         let t: Vec<f64> = (0..=3000).map(|i| f64::from(i) * 1e-3).collect();
         let f: Vec<f64> = t.iter().map(|&x| if x < 1.0 { 50.0 } else { 50.0 - 2.0 * (x - 1.0).min(1.0) }).collect();
         let p: Vec<f64> = t
