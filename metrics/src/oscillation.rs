@@ -727,20 +727,22 @@ impl Lanes {
 
     /// The sums of both lanes added: the even rows' and the odd rows' of [`OnePass`].
     fn total(&self) -> OnePass {
-        let total = |a: f64x2| {
-            let [even, odd] = a.to_array();
-            even + odd
-        };
         OnePass {
-            qc: self.qc.map(total),
-            qd: self.qd.map(total),
-            cc: total(self.cc),
-            cd: total(self.cd),
-            dd: total(self.dd),
-            cx: total(self.cx),
-            dx: total(self.dx),
+            qc: self.qc.map(lane_sum),
+            qd: self.qd.map(lane_sum),
+            cc: lane_sum(self.cc),
+            cd: lane_sum(self.cd),
+            dd: lane_sum(self.dd),
+            cx: lane_sum(self.cx),
+            dx: lane_sum(self.dx),
         }
     }
+}
+
+/// A two-lane sum's lanes added: the even rows' and the odd rows'.
+fn lane_sum(a: f64x2) -> f64 {
+    let [even, odd] = a.to_array();
+    even + odd
 }
 
 /// Walks the candidate's columns over the pairs of rows, both lanes carried by the complex
@@ -842,19 +844,12 @@ impl Sums {
 /// and `x⊥`, the lanes walked and added, and the odd row added, exactly as in [`grid_sums`], so
 /// the same bits (a test holds them to it).
 fn signal_sums(s: &Series, c: &GridCandidate, partial: Sums) -> Sums {
-    let (wr, wi) = c.walk.w;
-    let (mut re, mut im) = c.walk.start;
     let (mut cx, mut dx) = (f64x2::ZERO, f64x2::ZERO);
-    for pair in &s.pairs {
+    walk_pairs(s, c.walk.start, c.walk.w, |pair, re, im| {
         cx += pair[MAX_POWERS] * re;
         dx += pair[MAX_POWERS] * im;
-        (re, im) = (re * wr - im * wi, re * wi + im * wr);
-    }
-    let total = |a: f64x2| {
-        let [even, odd] = a.to_array();
-        even + odd
-    };
-    let (mut cx, mut dx) = (total(cx), total(dx));
+    });
+    let (mut cx, mut dx) = (lane_sum(cx), lane_sum(dx));
     let n = s.len();
     if n % 2 == 1 {
         cx += c.last[0] * s.x_perp[n - 1];
